@@ -2,15 +2,19 @@
 
 ::
 
-    pelvis_height_command (1, m) --+
-    cassie_state ------------------+--> StandingController --> desired_motor_state (20)
-                                                          --> feedforward_torque (10)
+    command [vx_d, vy_d, z_d, yaw_rate_d] --+
+    cassie_state --------------------------+--> StandingController --> motor_position_targets (10, rad)
+
+It acts through the same interface as the walking controllers and the
+learned policy: 10 desired motor positions to the plant's joint PD. Only
+z_d (m) of the command is used; the velocities must be zero.
 
 Design. Static equilibria (:mod:`drake_cassie.robot.fixed_point`) are solved
 on a grid of pelvis heights at construction; the commanded height picks
 (by linear interpolation) the motor positions that hold the pelvis level at
 that height and the motor torques that balance gravity and the springs.
-Those go to the plant's joint PD as targets and feed-forward. On top, a
+Those go to the plant's joint PD as targets, the torques folded in as a
+position offset u / kp (identical to a feed-forward torque at rest). On top, a
 balance term (ankle strategy) moves the foot-motor targets in proportion
 to the horizontal offset and velocity of the whole-body centre of mass from
 the centre of the two soles (in the heading frame), so a push or a start
@@ -24,7 +28,7 @@ import dataclasses
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from drake_cassie import names
 from drake_cassie.robot.fixed_point import SolveStandingFixedPoint, sole_center
@@ -64,6 +68,10 @@ class StandingController(LeafSystem):
         self._heights = np.asarray(config.heights)
         self._motor_positions = np.array([fp.motor_positions(plant) for fp in fixed_points])
         self._motor_torques = np.array([fp.motor_torques for fp in fixed_points])
+        self._kp = np.array([plant.GetJointActuatorByName(a).get_controller_gains().p
+                             for a in names.ACTUATORS])
+        if np.any(self._kp <= 0):
+            raise ValueError("StandingController needs positive PD stiffness on every motor")
         self._feet = [plant.GetBodyByName(f) for f in names.FOOT_BODIES]
         self._pelvis = plant.GetBodyByName(names.PELVIS_BODY)
         self._sole_center = sole_center()
@@ -71,23 +79,12 @@ class StandingController(LeafSystem):
                             for s in names.SIDES]
         nx = plant.num_positions() + plant.num_velocities()
         self._state_port = self.DeclareVectorInputPort("cassie_state", nx)
-        self._height_port = self.DeclareVectorInputPort("pelvis_height_command", 1)
-        nu = len(names.MOTOR_JOINTS)
-        initial = np.concatenate([self._motor_positions[-2], np.zeros(nu),
-                                  self._motor_torques[-2]])
-        self._command_state = self.DeclareDiscreteState(initial)
+        self._command_port = self.DeclareVectorInputPort("command", 4)
+        initial = self._motor_positions[-2] + self._motor_torques[-2] / self._kp
+        self._targets_state = self.DeclareDiscreteState(initial)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=config.control_period,
                                                 offset_sec=0.0, update=self._update)
-        self.DeclareVectorOutputPort(
-            "desired_motor_state", BasicVector(2 * nu),
-            lambda context, out: out.SetFromVector(
-                context.get_discrete_state(self._command_state).value()[:2 * nu]),
-            prerequisites_of_calc={self.xd_ticket()})
-        self.DeclareVectorOutputPort(
-            "feedforward_torque", BasicVector(nu),
-            lambda context, out: out.SetFromVector(
-                context.get_discrete_state(self._command_state).value()[2 * nu:]),
-            prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareStateOutputPort("motor_position_targets", self._targets_state)
 
     def posture(self, pelvis_height: float) -> tuple[np.ndarray, np.ndarray]:
         """Fixed-point motor positions (rad) and torques (N*m) at a height (m)."""
@@ -98,9 +95,10 @@ class StandingController(LeafSystem):
 
     def _update(self, context, discrete_state):
         cfg = self._config
-        height = self._height_port.Eval(context)[0]
-        if not np.isfinite(height):
-            raise ValueError(f"pelvis_height_command is not finite: {height}")
+        command = self._command_port.Eval(context)
+        if not np.all(np.isfinite(command)):
+            raise ValueError(f"StandingController: command is not finite: {command}")
+        height = command[2]
         q_d, u_ff = self.posture(height)
         x = self._state_port.Eval(context)
         plant, ctx = self._plant, self._plant_context
@@ -115,8 +113,6 @@ class StandingController(LeafSystem):
         offset = float(forward @ (com[:2] - support[:2]))
         velocity = float(forward @ com_v[:2])
         ankle = cfg.com_position_gain * offset + cfg.com_velocity_gain * velocity
-        q_d = q_d.copy()
-        q_d[self._foot_index] += ankle
-        nu = len(q_d)
-        discrete_state.get_mutable_vector(self._command_state).SetFromVector(
-            np.concatenate([q_d, np.zeros(nu), u_ff]))
+        targets = q_d + u_ff / self._kp
+        targets[self._foot_index] += ankle
+        discrete_state.get_mutable_vector(self._targets_state).SetFromVector(targets)

@@ -37,9 +37,9 @@ def test_fall_is_detected_when_the_balance_term_pushes_the_wrong_way():
 
 
 def test_nan_height_command_is_rejected():
-    """A NaN pelvis-height command raises an error that names the port."""
+    """A NaN height command raises an error that says the command is not finite."""
     built = MakeStandingDiagram(StandingDiagramConfig(pelvis_height=float("nan")))
-    with pytest.raises(Exception, match="pelvis_height_command"):
+    with pytest.raises(Exception, match="command is not finite"):
         Simulator(built.diagram).AdvanceTo(0.05)
 
 
