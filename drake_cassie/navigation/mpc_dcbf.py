@@ -513,9 +513,13 @@ class MpcDcbfPlanner:
         z, N, dt = self._z, cfg.horizon_steps, cfg.time_step
         S = z[self._iS]
         P = z[self._iP]
-        V = S @ pred.C[:2].T
+        cv_nz = [np.nonzero(pred.C[j])[0] for j in range(2)]
+
+        def velocity(k, j):
+            return sum(pred.C[j, i] * S[k, i] for i in cv_nz[j])
+
         for k in range(N):
-            v_mid = 0.5 * (V[k] + V[k + 1])
+            v_mid = [0.5 * (velocity(k, j) + velocity(k + 1, j)) for j in range(2)]
             yaw_mid = 0.5 * (S[k, pred.yaw_index] + S[k + 1, pred.yaw_index])
             c, s = symbolic_cos(yaw_mid), symbolic_sin(yaw_mid)
             residual = [P[k + 1, 0] - P[k, 0] - dt * (v_mid[0] * c - v_mid[1] * s),
