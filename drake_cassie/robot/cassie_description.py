@@ -211,8 +211,8 @@ LEFT_RODS = (
 
 # Foot sole: the segment along the bottom of the foot (in the foot frame) and
 # the radius of the source's contact capsule, m.
-FOOT_SOLE_HEEL = (-0.052821, 0.092622, 0.0)
-FOOT_SOLE_TOE = (0.069746, -0.010224, 0.0)
+FOOT_SOLE_TOE = (-0.052821, 0.092622, 0.0)  # the front end (points along +x world at rest)
+FOOT_SOLE_HEEL = (0.069746, -0.010224, 0.0)
 FOOT_SOLE_RADIUS = 0.02
 
 # A standing configuration of the source ("home" keyframe), for tests and as

@@ -261,27 +261,11 @@
       <inertia ixx="0.000203014269" iyy="0.00028529046" izz="0.000460038444" ixy="0.000164113219" ixz="-3.07013976e-05" iyz="1.32696868e-05"/>
     </inertial>
     <visual name="left_foot_visual_0">
-      <origin xyz="0.0084625 0.041199 0" rpy="0.349066031 1.57079633 -0.349066031"/>
+      <origin xyz="0.0084625 0.041199 0" rpy="-0.349066031 -1.57079633 -0.349066031"/>
       <geometry><capsule radius="0.02" length="0.159999904"/></geometry>
       <material name="left_foot_color"><color rgba="0.25 0.3 0.4 1"/></material>
     </visual>
     <collision name="left_foot_contact_0">
-      <origin xyz="-0.052821 0.092622 0.01" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
-      <drake:proximity_properties>
-        <drake:mu_dynamic value="1.0"/>
-        <drake:mu_static value="1.0"/>
-      </drake:proximity_properties>
-    </collision>
-    <collision name="left_foot_contact_1">
-      <origin xyz="-0.052821 0.092622 -0.01" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
-      <drake:proximity_properties>
-        <drake:mu_dynamic value="1.0"/>
-        <drake:mu_static value="1.0"/>
-      </drake:proximity_properties>
-    </collision>
-    <collision name="left_foot_contact_2">
       <origin xyz="0.069746 -0.010224 0.01" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
       <drake:proximity_properties>
@@ -289,8 +273,24 @@
         <drake:mu_static value="1.0"/>
       </drake:proximity_properties>
     </collision>
-    <collision name="left_foot_contact_3">
+    <collision name="left_foot_contact_1">
       <origin xyz="0.069746 -0.010224 -0.01" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="1.0"/>
+        <drake:mu_static value="1.0"/>
+      </drake:proximity_properties>
+    </collision>
+    <collision name="left_foot_contact_2">
+      <origin xyz="-0.052821 0.092622 0.01" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="1.0"/>
+        <drake:mu_static value="1.0"/>
+      </drake:proximity_properties>
+    </collision>
+    <collision name="left_foot_contact_3">
+      <origin xyz="-0.052821 0.092622 -0.01" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
       <drake:proximity_properties>
         <drake:mu_dynamic value="1.0"/>
@@ -555,27 +555,11 @@
       <inertia ixx="0.000203014269" iyy="0.00028529046" izz="0.000460038444" ixy="0.000164113219" ixz="3.07013976e-05" iyz="-1.32696868e-05"/>
     </inertial>
     <visual name="right_foot_visual_0">
-      <origin xyz="0.0084625 0.041199 0" rpy="0.349066031 1.57079633 -0.349066031"/>
+      <origin xyz="0.0084625 0.041199 0" rpy="-0.349066031 -1.57079633 -0.349066031"/>
       <geometry><capsule radius="0.02" length="0.159999904"/></geometry>
       <material name="right_foot_color"><color rgba="0.25 0.3 0.4 1"/></material>
     </visual>
     <collision name="right_foot_contact_0">
-      <origin xyz="-0.052821 0.092622 0.01" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
-      <drake:proximity_properties>
-        <drake:mu_dynamic value="1.0"/>
-        <drake:mu_static value="1.0"/>
-      </drake:proximity_properties>
-    </collision>
-    <collision name="right_foot_contact_1">
-      <origin xyz="-0.052821 0.092622 -0.01" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
-      <drake:proximity_properties>
-        <drake:mu_dynamic value="1.0"/>
-        <drake:mu_static value="1.0"/>
-      </drake:proximity_properties>
-    </collision>
-    <collision name="right_foot_contact_2">
       <origin xyz="0.069746 -0.010224 0.01" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
       <drake:proximity_properties>
@@ -583,8 +567,24 @@
         <drake:mu_static value="1.0"/>
       </drake:proximity_properties>
     </collision>
-    <collision name="right_foot_contact_3">
+    <collision name="right_foot_contact_1">
       <origin xyz="0.069746 -0.010224 -0.01" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="1.0"/>
+        <drake:mu_static value="1.0"/>
+      </drake:proximity_properties>
+    </collision>
+    <collision name="right_foot_contact_2">
+      <origin xyz="-0.052821 0.092622 0.01" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="1.0"/>
+        <drake:mu_static value="1.0"/>
+      </drake:proximity_properties>
+    </collision>
+    <collision name="right_foot_contact_3">
+      <origin xyz="-0.052821 0.092622 -0.01" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
       <drake:proximity_properties>
         <drake:mu_dynamic value="1.0"/>

@@ -1,0 +1,119 @@
+"""Inverse kinematics of one Cassie leg, on the plant, with measured springs.
+
+Unknowns (rad): hip roll, hip yaw, hip pitch, knee, tarsus (passive) and
+foot of one leg. Equations (6): the sole centre at a target point in the
+world (3, m), the sole line level (1), the sole's heading equal to a target
+yaw (1, rad), and the achilles rod closed (1, m). The pelvis pose and the
+two spring deflections (shin, heel spring) are given, so the solution
+accounts for the measured spring angles; Cassie has no ankle roll, so the
+foot's roll follows from the rest. Solved by Newton's method with a
+finite-difference Jacobian, warm-started from the previous solution.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+
+from drake_cassie import names
+from drake_cassie.robot import cassie_description as facts
+from drake_cassie.robot.write_model import loop_closures
+
+IK_JOINTS = ("hip_roll", "hip_yaw", "hip_pitch", "knee", "tarsus", "foot")
+SPRING_JOINTS = ("shin", "heel_spring")
+
+
+@dataclasses.dataclass
+class LegIkResult:
+    angles: np.ndarray  # rad, IK_JOINTS order
+    residual: float  # max |equation error| (m or rad)
+    iterations: int
+
+
+def wrap_angle(a: float) -> float:
+    return float((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+class LegInverseKinematics:
+    """Per-leg IK solver owning a scratch plant context."""
+
+    def __init__(self, plant: MultibodyPlant, side: str, *, tolerance: float = 1e-6,
+                 max_iterations: int = 8):
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self._side = side
+        self._pelvis = plant.GetBodyByName(names.PELVIS_BODY)
+        self._foot = plant.GetBodyByName(names.leg_name(side, "foot"))
+        self._joints = [plant.GetJointByName(names.leg_name(side, j)) for j in IK_JOINTS]
+        self._springs = [plant.GetJointByName(names.leg_name(side, j)) for j in SPRING_JOINTS]
+        self._lower = np.array([j.position_lower_limits()[0] for j in self._joints])
+        self._upper = np.array([j.position_upper_limits()[0] for j in self._joints])
+        rod = next(l for l in loop_closures()
+                   if l.name == names.leg_name(side, "achilles_rod"))
+        self._rod = rod
+        self._rod_A = plant.GetBodyByName(rod.body_A)
+        self._rod_B = plant.GetBodyByName(rod.body_B)
+        self._heel = np.asarray(facts.FOOT_SOLE_HEEL)
+        self._sole_center = 0.5 * (self._heel + np.asarray(facts.FOOT_SOLE_TOE))
+        self._sole_direction = np.asarray(facts.FOOT_SOLE_TOE) - self._heel
+        self._tolerance = tolerance
+        self._max_iterations = max_iterations
+        self.position_indices = np.array([j.position_start() for j in self._joints])
+
+    def set_pelvis_and_springs(self, X_WP: RigidTransform, spring_angles) -> None:
+        self._plant.SetFreeBodyPose(self._context, self._pelvis, X_WP)
+        for joint, a in zip(self._springs, spring_angles):
+            joint.set_angle(self._context, a)
+
+    def _set_angles(self, angles) -> None:
+        for joint, a in zip(self._joints, angles):
+            joint.set_angle(self._context, a)
+
+    def sole_pose(self, angles):
+        """Sole centre (m, world) and sole heading (rad) and pitch slope for ``angles``."""
+        self._set_angles(angles)
+        X_WF = self._plant.EvalBodyPoseInWorld(self._context, self._foot)
+        center = X_WF.multiply(self._sole_center)
+        d = X_WF.rotation().matrix() @ self._sole_direction
+        return center, d
+
+    def _residual(self, angles, p_target, yaw_target):
+        center, d = self.sole_pose(angles)
+        pA = self._plant.EvalBodyPoseInWorld(self._context, self._rod_A).multiply(
+            np.asarray(self._rod.p_AP))
+        pB = self._plant.EvalBodyPoseInWorld(self._context, self._rod_B).multiply(
+            np.asarray(self._rod.p_BQ))
+        return np.concatenate([
+            center - p_target,
+            [d[2] / np.linalg.norm(d),
+             wrap_angle(np.arctan2(d[1], d[0]) - yaw_target),
+             np.linalg.norm(pB - pA) - self._rod.length]])
+
+    def solve(self, p_target_W, yaw_target: float, initial_angles) -> LegIkResult:
+        """Joint angles putting the sole centre at ``p_target_W`` with heading ``yaw_target``.
+
+        Call :meth:`set_pelvis_and_springs` first. Angles are clipped to the
+        joint limits at each step; the result reports the residual left.
+        """
+        q = np.clip(np.asarray(initial_angles, dtype=float), self._lower, self._upper)
+        p_target_W = np.asarray(p_target_W, dtype=float)
+        r = self._residual(q, p_target_W, yaw_target)
+        eps = 1e-6
+        iterations = 0
+        for iterations in range(1, self._max_iterations + 1):
+            if np.max(np.abs(r)) < self._tolerance:
+                break
+            J = np.empty((6, 6))
+            for i in range(6):
+                dq = q.copy()
+                dq[i] += eps
+                J[:, i] = (self._residual(dq, p_target_W, yaw_target) - r) / eps
+            step = np.linalg.lstsq(J, -r, rcond=1e-8)[0]
+            # Limit the step so a far target does not throw the leg around.
+            scale = min(1.0, 0.5 / max(np.max(np.abs(step)), 1e-12))
+            q = np.clip(q + scale * step, self._lower, self._upper)
+            r = self._residual(q, p_target_W, yaw_target)
+        return LegIkResult(q, float(np.max(np.abs(r))), iterations)

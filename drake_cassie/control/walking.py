@@ -1,0 +1,290 @@
+"""A model-based walking controller ("expert") for Cassie.
+
+::
+
+    command [vx_d, vy_d, z_d, yaw_rate_d] --+
+    cassie_state --------------------------+--> WalkingController --> motor_position_targets (10, rad)
+
+It acts through exactly the learned policy's interface: every
+``policy_period`` (default 0.03 s, 60 plant steps at 2 kHz) it sends 10
+desired motor positions to the plant's joint PD; it reads the full
+simulated state. Commands: heading-frame velocities vx_d, vy_d (m/s),
+pelvis height z_d (m), yaw rate (rad/s). Commands outside
+``COMMAND_BOX`` are **clipped** (a warning is logged once per channel);
+non-finite commands raise ``ValueError``.
+
+Design (after the ALIP foot placement of Gibson, Grizzle et al.,
+arXiv:2008.10763, with SIMBICON-style stance regulation):
+
+* time-based gait: single support ``single_support`` (0.3 s) then double
+  support ``double_support`` (0.1 s) per step, legs alternating;
+* foot placement from the angular momentum about the stance contact
+  (ALIP): the end-of-stance state is predicted in closed form, double
+  support is treated as coasting, and the next footstep is the one whose
+  ALIP step ends with the momentum of the commanded velocity (plus the
+  lateral momentum of a periodic gait of half-width ``half_step_width``);
+  a sagittal speed integral removes the speed bias;
+* swing foot: lift-off point to footstep along a smooth horizontal path,
+  apex ``swing_apex`` high, aimed 1 cm below the ground, footstep frozen
+  after 75 % of the swing, sole yaw turning toward the commanded heading;
+* stance leg(s): inverse kinematics that places the pelvis level, at the
+  commanded height, with a bounded heading correction, over the current
+  stance foot; both legs in double support;
+* gravity feed-forward as a position offset tau / kp, tau from the
+  standing fixed point scaled by each leg's share of the weight (ramped
+  in double support);
+* leg IK on the plant with the measured spring deflections
+  (:mod:`drake_cassie.control.leg_kinematics`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import LeafSystem
+
+from drake_cassie import names
+from drake_cassie.robot import cassie_description as facts
+from drake_cassie.control.leg_kinematics import IK_JOINTS, LegInverseKinematics, wrap_angle
+from drake_cassie.robot.fixed_point import SolveStandingFixedPoint, sole_center
+
+GRAVITY = 9.81  # m/s^2
+
+# Command range the controller is built for: (low, high) per channel.
+COMMAND_BOX = np.array([[-0.5, 1.0], [-0.3, 0.3], [0.80, 1.00], [-0.6, 0.6]])
+
+_log = logging.getLogger(__name__)
+
+
+@dataclasses.dataclass
+class WalkingControllerConfig:
+    """Timing (s), geometry (m) and gains of the walking controller."""
+
+    policy_period: float = 0.03
+    single_support: float = 0.30
+    double_support: float = 0.10
+    half_step_width: float = 0.15
+    centre_line_guard: float = 0.05
+    max_step: float = 0.5
+    swing_apex: float = 0.10
+    swing_end_depth: float = 0.01
+    footstep_freeze: float = 0.75
+    speed_integral_gain: float = 0.2
+    speed_integral_limit: float = 0.3  # m/s
+    heading_correction_gain: float = 0.3
+    heading_correction_limit: float = 0.1  # rad
+    swing_yaw_limit: float = 0.3  # rad, sole heading target relative to pelvis
+    fixed_point_heights: tuple[float, ...] = (0.80, 0.85, 0.90, 0.95, 1.00)
+    launch_time: float = 0.4  # s of double support before the first step
+    launch_shift: float = 0.05  # m, CoM moved toward the first stance foot
+    com_correction_gain: float = 1.0
+    com_correction_damping: float = 0.2  # s
+    com_correction_limit: float = 0.05  # m
+
+
+class WalkingController(LeafSystem):
+    def __init__(self, plant: MultibodyPlant, config: WalkingControllerConfig | None = None):
+        super().__init__()
+        self._config = cfg = config or WalkingControllerConfig()
+        if cfg.policy_period <= 0:
+            raise ValueError(f"policy_period must be positive; got {cfg.policy_period}")
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self._mass = plant.CalcTotalMass(self._context)
+        self._pelvis = plant.GetBodyByName(names.PELVIS_BODY)
+        self._feet = [plant.GetBodyByName(f) for f in names.FOOT_BODIES]
+        self._sole_center = sole_center()
+        self._sole_direction = np.subtract(facts.FOOT_SOLE_TOE, facts.FOOT_SOLE_HEEL)
+        self._ik = [LegInverseKinematics(plant, side) for side in names.SIDES]
+        self._spring_q = [[plant.GetJointByName(names.leg_name(s, j)).position_start()
+                           for j in ("shin", "heel_spring")] for s in names.SIDES]
+        self._motor_of_ik = [IK_JOINTS.index(j) for j in names.LEG_MOTOR_JOINTS]
+        self._kp = np.array([plant.GetJointActuatorByName(a).get_controller_gains().p
+                             for a in names.ACTUATORS])
+        fps = [SolveStandingFixedPoint(plant, h) for h in cfg.fixed_point_heights]
+        self._fp_heights = np.asarray(cfg.fixed_point_heights)
+        self._fp_torques = np.array([fp.motor_torques for fp in fps])
+        self._warned = set()
+        nx = plant.num_positions() + plant.num_velocities()
+        self._state_port = self.DeclareVectorInputPort("cassie_state", nx)
+        self._command_port = self.DeclareVectorInputPort("command", 4)
+        default_targets = fps[2].motor_positions(plant)
+        self._targets = self.DeclareDiscreteState(default_targets)
+        # Memory: [initialised, step index, lift-off xyz, footstep xyz,
+        # desired heading, speed integral, previous IK solutions (12)].
+        self._memory = self.DeclareDiscreteState(np.zeros(10 + 12))
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=cfg.policy_period, offset_sec=0.0,
+                                                update=self._update)
+        self.DeclareStateOutputPort("motor_position_targets", self._targets)
+
+    # ----- helpers -------------------------------------------------------
+    def clip_command(self, command) -> np.ndarray:
+        command = np.asarray(command, dtype=float)
+        if command.shape != (4,) or not np.all(np.isfinite(command)):
+            raise ValueError(f"WalkingController: command must be 4 finite numbers "
+                             f"[vx_d, vy_d, z_d, yaw_rate_d]; got {command}")
+        clipped = np.clip(command, COMMAND_BOX[:, 0], COMMAND_BOX[:, 1])
+        for i in np.flatnonzero(clipped != command):
+            if i not in self._warned:
+                self._warned.add(i)
+                _log.warning("command %s = %.3f outside [%.2f, %.2f]: clipped",
+                             names.COMMAND_CHANNELS[i], command[i], *COMMAND_BOX[i])
+        return clipped
+
+    def _stance_torques(self, height: float) -> np.ndarray:
+        """Joint-side torques of one leg holding the full weight at rest (both legs' rows)."""
+        return 2.0 * np.array([np.interp(height, self._fp_heights, c)
+                               for c in self._fp_torques.T])
+
+    def _alip(self, x0, L0, t, H, omega):
+        c, s = np.cosh(omega * t), np.sinh(omega * t)
+        mHw = self._mass * H * omega
+        return c * x0 + s / mHw * L0, mHw * s * x0 + c * L0
+
+    # ----- update --------------------------------------------------------
+    def _update(self, context, discrete_state):
+        cfg = self._config
+        plant, ctx = self._plant, self._context
+        x = self._state_port.Eval(context)
+        vx_d, vy_d, z_d, yaw_rate_d = self.clip_command(self._command_port.Eval(context))
+        plant.SetPositionsAndVelocities(ctx, x)
+        q = x[:plant.num_positions()]
+        memory = context.get_discrete_state(self._memory).value().copy()
+        X_WP = plant.EvalBodyPoseInWorld(ctx, self._pelvis)
+        yaw = RollPitchYaw(X_WP.rotation()).yaw_angle()
+        if memory[0] == 0.0:
+            memory[0] = 1.0
+            memory[1] = -1.0
+            memory[8] = yaw
+            for side in range(2):
+                memory[10 + 6 * side:16 + 6 * side] = q[self._ik[side].position_indices]
+        # Desired heading integrates the yaw-rate command.
+        memory[8] = wrap_angle(memory[8] + yaw_rate_d * cfg.policy_period)
+        psi_d = memory[8]
+        com = plant.CalcCenterOfMassPositionInWorld(ctx)
+        com_v = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
+        soles = [plant.EvalBodyPoseInWorld(ctx, f).multiply(self._sole_center) for f in self._feet]
+        soles_yaw = []
+        for f in self._feet:
+            R = plant.EvalBodyPoseInWorld(ctx, f).rotation().matrix()
+            d = R @ self._sole_direction
+            soles_yaw.append(float(np.arctan2(d[1], d[0])))
+        c, s = np.cos(yaw), np.sin(yaw)
+        R_HW = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])  # world -> heading
+        v_H = R_HW @ com_v
+        memory[9] = np.clip(memory[9] + cfg.speed_integral_gain * (vx_d - v_H[0])
+                            * cfg.policy_period, -cfg.speed_integral_limit,
+                            cfg.speed_integral_limit)
+
+        T = cfg.single_support + cfg.double_support
+        t = context.get_time() - cfg.launch_time
+        launching = t < 0.0
+        step = int(np.floor(t / T))
+        tau = t - step * T
+        stance = step % 2  # 0: left stance, 1: right stance
+        swing = 1 - stance
+        new_step = step != int(memory[1])
+        if new_step:
+            memory[1] = step
+            memory[2:5] = soles[swing]  # lift-off point
+            memory[5:8] = soles[swing]
+        in_single_support = tau < cfg.single_support and not launching
+        p_WP = X_WP.translation()
+        pelvis_xy = p_WP[:2].copy()
+
+        # Weight shares and pelvis pose for the stance IK.
+        if launching:
+            # Double support: CoM over the feet, then shifted toward the
+            # first stance (left) foot so the first step starts with the
+            # lateral momentum of a periodic gait.
+            share = np.array([0.5, 0.5])
+            ramp = min(1.0, max(0.0, 1.0 + t / cfg.launch_time))
+            lateral = R_HW[:2, :2].T @ np.array([0.0, cfg.launch_shift * ramp])
+            target = 0.5 * (soles[0][:2] + soles[1][:2]) + lateral
+            correction = (cfg.com_correction_gain * (target - com[:2])
+                          - cfg.com_correction_damping * com_v[:2])
+            pelvis_xy += np.clip(correction, -cfg.com_correction_limit,
+                                 cfg.com_correction_limit)
+        elif in_single_support:
+            share = np.zeros(2)
+            share[stance] = 1.0
+        else:
+            r = (tau - cfg.single_support) / cfg.double_support
+            share = np.zeros(2)
+            share[stance], share[swing] = 1.0 - r, r
+        heading_fix = np.clip(cfg.heading_correction_gain * wrap_angle(psi_d - yaw),
+                              -cfg.heading_correction_limit, cfg.heading_correction_limit)
+        X_WP_desired = RigidTransform(RollPitchYaw(0.0, 0.0, yaw + heading_fix),
+                                      [pelvis_xy[0], pelvis_xy[1], z_d])
+
+        angles = [memory[10:16].copy(), memory[16:22].copy()]
+        legs_on_ground = [stance] if in_single_support else [0, 1]
+        for side in legs_on_ground:
+            ik = self._ik[side]
+            ik.set_pelvis_and_springs(X_WP_desired, q[self._spring_q[side]])
+            target = soles[side].copy()
+            angles[side] = ik.solve(target, soles_yaw[side], angles[side]).angles
+
+        if in_single_support:
+            # ALIP footstep for the swing leg.
+            contact = np.array([soles[stance][0], soles[stance][1], 0.0])
+            H = max(com[2], 0.5)
+            omega = np.sqrt(GRAVITY / H)
+            L_W = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, contact).rotational()
+            L_H = R_HW @ L_W
+            x_H = R_HW @ (com - contact)
+            t_rest = cfg.single_support - tau
+            xs, Ls = self._alip(x_H[0], L_H[1], t_rest, H, omega)
+            xl, Ll = self._alip(x_H[1], -L_H[0], t_rest, H, omega)
+            mH = self._mass * H
+            # Double support as coasting at the predicted velocity.
+            xs += Ls / mH * cfg.double_support
+            xl += Ll / mH * cfg.double_support
+            Tss = cfg.single_support
+            ch, sh = np.cosh(omega * Tss), np.sinh(omega * Tss)
+            periodic = mH * cfg.half_step_width * omega * sh / (1.0 + ch)
+            # Next stance is the swing leg: at the end of a left stance the
+            # CoM moves right (lateral momentum below the commanded one).
+            Ls_des = mH * (vx_d + memory[9])
+            Ll_des = mH * vy_d + (-periodic if swing == 0 else periodic)
+            x0s = (Ls_des - ch * Ls) / (mH * omega * sh)
+            x0l = (Ll_des - ch * Ll) / (mH * omega * sh)
+            step_s, step_l = -x0s, -x0l
+            # Footstep relative to the predicted CoM: keep off the centre line.
+            side_sign = 1.0 if swing == 0 else -1.0
+            step_l = side_sign * max(side_sign * step_l, cfg.centre_line_guard)
+            offset = np.array([step_s, step_l])
+            norm = np.linalg.norm(offset)
+            if norm > cfg.max_step:
+                offset *= cfg.max_step / norm
+            footstep_H = np.array([xs + offset[0], xl + offset[1]])
+            footstep_W = contact[:2] + R_HW[:2, :2].T @ footstep_H
+            phase = tau / cfg.single_support
+            if phase < cfg.footstep_freeze:
+                memory[5:7] = footstep_W
+            # Swing trajectory, evaluated half a period ahead.
+            phase = min(1.0, (tau + 0.5 * cfg.policy_period) / cfg.single_support)
+            blend = phase * phase * (3.0 - 2.0 * phase)
+            lift_off, footstep = memory[2:5], memory[5:8]
+            ground_z = facts.FOOT_SOLE_RADIUS  # sole centre height on the ground
+            target = np.empty(3)
+            target[:2] = (1 - blend) * lift_off[:2] + blend * footstep[:2]
+            z_end = ground_z - cfg.swing_end_depth
+            target[2] = ((1 - phase) * lift_off[2] + phase * z_end
+                         + 4.0 * cfg.swing_apex * phase * (1.0 - phase))
+            yaw_swing = yaw + np.clip(wrap_angle(psi_d - yaw), -cfg.swing_yaw_limit,
+                                      cfg.swing_yaw_limit)
+            ik = self._ik[swing]
+            ik.set_pelvis_and_springs(X_WP, q[self._spring_q[swing]])
+            angles[swing] = ik.solve(target, yaw_swing, angles[swing]).angles
+
+        memory[10:16], memory[16:22] = angles
+        targets = np.concatenate([angles[0][self._motor_of_ik], angles[1][self._motor_of_ik]])
+        targets += (share.repeat(5) * self._stance_torques(z_d)) / self._kp
+        discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
+        discrete_state.get_mutable_vector(self._targets).SetFromVector(targets)
+
