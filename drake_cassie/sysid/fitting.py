@@ -162,10 +162,6 @@ def fit_transfer_function(timepts, inputs, outputs, num_poles: int, num_zeros: i
     inputs = check_signal(inputs, "inputs", length=timepts.size)
     outputs = check_signal(outputs, "outputs", length=timepts.size)
     num_poles, num_zeros = _check_orders(num_poles, num_zeros)
-    if np.ptp(inputs) == 0.0:
-        raise InsufficientDataError("inputs are constant: the record carries no excitation")
-    if np.ptp(outputs) == 0.0:
-        raise InsufficientDataError("outputs are constant: nothing to identify")
     sample_rate_hz = 1.0 / dt
     factor = 1
     if fit_sample_rate_hz is not None:
@@ -181,6 +177,10 @@ def fit_transfer_function(timepts, inputs, outputs, num_poles: int, num_zeros: i
             f"{needed} samples at the fit rate ({MIN_SAMPLES_PER_PARAMETER} per parameter); "
             f"received {available} ({timepts.size} at {sample_rate_hz:g} Hz, decimation factor "
             f"{factor})")
+    if np.ptp(inputs) == 0.0:
+        raise InsufficientDataError("inputs are constant: the record carries no excitation")
+    if np.ptp(outputs) == 0.0:
+        raise InsufficientDataError("outputs are constant: nothing to identify")
 
     u0 = float(inputs[0])
     u_fit, y_fit = decimate(inputs, factor), decimate(outputs, factor)
@@ -425,7 +425,7 @@ def _cost(theta, u, y, dt, n):
     denominator, numerator, offset = _unpack(theta, n, m)
     with np.errstate(over="ignore", invalid="ignore"):
         error = _simulate_deviation(numerator, denominator, dt, u) + offset - y
-    value = float(np.dot(error, error))
+        value = float(np.dot(error, error))
     return value if np.isfinite(value) else np.inf
 
 

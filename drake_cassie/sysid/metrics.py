@@ -14,7 +14,8 @@ predicts the same at every horizon; its k-step predictor *is* the free-run
 simulation up to initial conditions (MATLAB's ``compare(data, sys, k)`` on a
 tfest model). A distinct k-step figure needs the state reset from measured
 outputs; :func:`k_step_ahead_prediction` does that with a steady-state
-Kalman filter whose noise levels are tuning choices, stated in its docstring.
+Kalman filter on the model plus a random-walk output disturbance, whose noise
+levels are tuning choices stated in its docstring.
 The paper's "1 measured step + 5-step-ahead prediction at 2 kHz" (2.5 ms
 horizon) is reproduced in that sense only.
 """
@@ -91,22 +92,25 @@ def simulate(model, timepts, inputs, *, output_offset=0.0) -> np.ndarray:
 
 
 def k_step_ahead_prediction(model: IdentifiedTransferFunction, timepts, inputs, outputs,
-                            horizon_steps: int, *, output_offset: float = 0.0,
+                            horizon_steps: int | None, *, output_offset: float = 0.0,
                             measurement_noise_variance: float | None = None,
-                            process_noise_variance: float | None = None) -> np.ndarray:
+                            disturbance_variance: float | None = None) -> np.ndarray:
     """Predict y[j] from measured outputs up to j - horizon_steps and inputs up to j.
 
-    The model is discretised at the data rate (first-order hold); a
-    steady-state Kalman filter corrects its state from the measured output,
-    and the prediction runs the model open loop for ``horizon_steps`` from
-    that corrected state. Vectorised (a few IIR filters), so 1e6 samples take
-    well under a second.
+    The model is discretised at the data rate (first-order hold) and
+    augmented with a random-walk output disturbance d (y = G u + d + noise),
+    the usual offset-free predictor. A steady-state Kalman filter estimates
+    the model state and d from the measured output; the prediction runs the
+    model open loop for ``horizon_steps`` from that estimate and holds d.
+    Vectorised (a few IIR filters), so 1e6 samples take well under a second.
 
-    Kalman tuning (an output-error model has no noise model of its own):
-    process noise enters at the model input with variance
-    ``process_noise_variance`` (default 1 % of var(inputs), in input units^2);
-    measurement noise has variance ``measurement_noise_variance`` (default:
-    variance of the free-run residual, in output units^2).
+    Kalman tuning (an output-error model has no noise model of its own, so
+    these are choices): white measurement noise of variance
+    ``measurement_noise_variance`` (default: half the variance of the first
+    difference of the free-run residual, i.e. its white-noise level) and a
+    disturbance random walk with per-sample variance
+    ``disturbance_variance`` (default: equal to the measurement noise
+    variance). Units: output units^2.
 
     Args:
         model: the SISO model.
@@ -126,18 +130,32 @@ def k_step_ahead_prediction(model: IdentifiedTransferFunction, timepts, inputs, 
     free_run = _simulate_siso(model, dt, inputs) + output_offset
     if horizon_steps is None or horizon_steps == math.inf:
         return free_run
+    if int(horizon_steps) != horizon_steps or horizon_steps < 1:
+        raise ValueError(f"horizon_steps must be an integer >= 1 sample; received {horizon_steps}")
     horizon_steps = int(horizon_steps)
-    if horizon_steps < 1:
-        raise ValueError(f"horizon_steps must be >= 1 sample; received {horizon_steps}")
-    if model.num_poles == 0:
+    if horizon_steps >= timepts.size:
         return free_run
-    Ad, Bd, Cd, Dd = _lti.foh_discretize(*model.to_state_space(), dt)
+    residual = outputs - free_run
     if measurement_noise_variance is None:
-        measurement_noise_variance = max(float(np.var(outputs - free_run)), 1e-12)
-    if process_noise_variance is None:
-        process_noise_variance = max(0.01 * float(np.var(inputs)), 1e-12)
-    n = Ad.shape[0]
-    Q = process_noise_variance * (Bd @ Bd.T) + 1e-9 * process_noise_variance * np.eye(n)
+        measurement_noise_variance = max(0.5 * float(np.var(np.diff(residual))), 1e-14)
+    if disturbance_variance is None:
+        disturbance_variance = measurement_noise_variance
+    if model.num_poles == 0:
+        A_m, B_m, C_m = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))
+        D_m = np.array([[model.numerator[-1]]])
+    else:
+        A_m, B_m, C_m, D_m = _lti.foh_discretize(*model.to_state_space(), dt)
+    n = A_m.shape[0]
+    # Augmented with the output disturbance d (last state).
+    Ad = np.zeros((n + 1, n + 1))
+    Ad[:n, :n] = A_m
+    Ad[n, n] = 1.0
+    Bd = np.vstack([B_m, [[0.0]]])
+    Cd = np.hstack([C_m, [[1.0]]])
+    Dd = D_m
+    Q = np.zeros((n + 1, n + 1))
+    Q[:n, :n] = 1e-9 * disturbance_variance * np.eye(n)
+    Q[n, n] = disturbance_variance
     R = np.array([[measurement_noise_variance]])
     P = scipy.linalg.solve_discrete_are(Ad.T, Cd.T, Q, R)
     L = P @ Cd.T @ np.linalg.inv(Cd @ P @ Cd.T + R)            # measurement-update gain
@@ -147,7 +165,7 @@ def k_step_ahead_prediction(model: IdentifiedTransferFunction, timepts, inputs, 
     u_dev = inputs - u0
     y_dev = outputs - output_offset - gain * u0
     # Prior state xbar[t+1] = F xbar[t] + G_y y[t] + G_u u[t].
-    F = Ad @ (np.eye(n) - L @ Cd)
+    F = Ad @ (np.eye(n + 1) - L @ Cd)
     G_y = Ad @ L
     G_u = Bd - Ad @ L @ Dd
     reach = Cd @ np.linalg.matrix_power(Ad, horizon_steps - 1)
