@@ -12,6 +12,8 @@ state (the derivative filters s^k / A(s) of SRIVC) share one discretisation.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.linalg
 import scipy.signal
@@ -19,7 +21,10 @@ import scipy.signal
 
 def continuous_state_space(numerator, denominator):
     """Control canonical (A, B, C, D) of numerator/denominator (scipy ``tf2ss``)."""
-    A, B, C, D = scipy.signal.tf2ss(numerator, denominator)
+    with warnings.catch_warnings():
+        # Leading numerator coefficients ~ 0 are legitimate here (fewer zeros).
+        warnings.simplefilter("ignore", scipy.signal.BadCoefficients)
+        A, B, C, D = scipy.signal.tf2ss(numerator, denominator)
     return (np.atleast_2d(A).astype(float), np.atleast_2d(B).astype(float),
             np.atleast_2d(C).astype(float), np.atleast_2d(D).astype(float))
 

@@ -17,6 +17,10 @@ class InsufficientDataError(SysidDataError):
     """Too few samples (or too little excitation) for the requested model order."""
 
 
+class FitFailedError(RuntimeError):
+    """The estimator produced no usable model for the requested structure."""
+
+
 UNIFORM_SAMPLING_RTOL = 1e-6
 """Largest relative deviation of a sample interval from the mean interval."""
 

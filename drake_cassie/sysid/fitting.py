@@ -37,8 +37,8 @@ import scipy.optimize
 import scipy.signal
 
 from drake_cassie.sysid import _lti
-from drake_cassie.sysid.errors import (InsufficientDataError, SysidDataError, check_signal,
-                                       check_timepts)
+from drake_cassie.sysid.errors import (FitFailedError, InsufficientDataError, SysidDataError,
+                                       check_signal, check_timepts)
 from drake_cassie.sysid.metrics import fit_percent
 from drake_cassie.sysid.model import IdentifiedTransferFunction
 
@@ -53,6 +53,9 @@ MAX_POLES = 10
 
 COST_TOLERANCE = 1e-7
 """SRIVC also stops when the free-run squared error changes by less than this fraction."""
+
+MAX_DIVERGING_PASSES = 5
+"""SRIVC gives up after this many consecutive estimates whose free run diverges."""
 
 REFINE_GAIN = 1e-5
 """The refinement replaces SRIVC only if it lowers the squared error by more than this fraction."""
@@ -152,6 +155,7 @@ def fit_transfer_function(timepts, inputs, outputs, num_poles: int, num_zeros: i
 
     Raises:
         SysidDataError: shapes differ, NaN/inf, a constant input or output.
+        FitFailedError: the estimator produced no finite model.
         NonUniformSamplingError: timepts not uniform.
         InsufficientDataError: fewer than MIN_SAMPLES_PER_PARAMETER samples
             per parameter at the fit rate.
@@ -304,6 +308,8 @@ def _srivc(u, y, dt, n, m, estimate_offset, prefilter, max_iterations, tolerance
     converged = False
     iterations = 0
     best_theta, best_cost, previous_cost = None, np.inf, np.inf
+    last_theta = None
+    diverging = 0                       # consecutive passes whose free run blows up
     for iterations in range(1, max_iterations + 1):
         stable_prefilter = _stabilised(prefilter)
         bank = _lti.derivative_filter_bank(stable_prefilter, dt)
@@ -330,7 +336,13 @@ def _srivc(u, y, dt, n, m, estimate_offset, prefilter, max_iterations, tolerance
             offset += float(solution[-1])
             solution = solution[:-1]
         new_theta = np.append(solution, offset)
+        if not np.all(np.isfinite(new_theta)):
+            break
+        last_theta = new_theta
         cost = _cost(new_theta, u, y, dt, n)
+        diverging = diverging + 1 if not np.isfinite(cost) else 0
+        if diverging >= MAX_DIVERGING_PASSES:
+            break
         if cost < best_cost:
             best_theta, best_cost = new_theta, cost
         if theta is not None:
@@ -345,8 +357,10 @@ def _srivc(u, y, dt, n, m, estimate_offset, prefilter, max_iterations, tolerance
         theta, previous_cost = new_theta, cost
         prefilter, numerator, _ = _unpack(theta, n, m)
     if best_theta is None:
-        raise InsufficientDataError("SRIVC normal equations are singular: the input does not "
-                                    "excite the requested model order")
+        if last_theta is None:
+            raise FitFailedError(f"SRIVC found no finite estimate for {n} poles and {m} zeros "
+                                 "(singular normal equations: the input may not excite this order)")
+        best_theta, converged = last_theta, False     # every estimate diverges in free run
     return best_theta, iterations, converged
 
 
@@ -415,7 +429,7 @@ def _refine_output_error(theta, u, y, dt, n, m, estimate_offset):
     with _warnings.catch_warnings():
         _warnings.simplefilter("ignore", RuntimeWarning)
         result = scipy.optimize.least_squares(residual, start, method="lm", x_scale="jac",
-                                              xtol=1e-10, ftol=1e-10, max_nfev=100 * start.size)
+                                              xtol=1e-10, ftol=1e-10, max_nfev=40 * start.size)
     refined = result.x if estimate_offset else np.append(result.x, 0.0)
     return refined, evaluations
 
@@ -431,8 +445,13 @@ def _cost(theta, u, y, dt, n):
 
 # ----- helpers -----------------------------------------------------------------------------
 def _simulate_deviation(numerator, denominator, dt, u_deviation):
-    """Free run from rest of num/den for a deviation input (zero at t = 0)."""
-    return _lti.simulate_tf(numerator, denominator, dt, u_deviation, from_rest=True)
+    """Free run from rest of num/den for a deviation input (zero at t = 0); NaN if it cannot run."""
+    if not (np.all(np.isfinite(numerator)) and np.all(np.isfinite(denominator))):
+        return np.full(np.shape(u_deviation), np.nan)
+    try:
+        return _lti.simulate_tf(numerator, denominator, dt, u_deviation, from_rest=True)
+    except (ValueError, np.linalg.LinAlgError):
+        return np.full(np.shape(u_deviation), np.nan)
 
 
 def _unpack(theta, n, m, has_offset=True):

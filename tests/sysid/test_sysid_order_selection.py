@@ -10,11 +10,12 @@ from conftest import SHORT_SCHEDULE, make_record
 
 
 def test_prefers_the_simplest_adequate_order():
-    """Data from a 2-pole, 0-zero system: (2, 0) is chosen; 1-pole fits are clearly worse."""
-    record = make_record([4.0], [1.0, 2.0, 4.0], seed=11, noise_sigma=0.02,
+    """2-pole, 0-zero system plus stepping-like oscillation: (2, 0) is chosen, 1-pole fits are clearly worse."""
+    record = make_record([4.0], [1.0, 2.0, 4.0], seed=11, noise_sigma=0.02, oscillation_amplitude=0.05,
                          sample_rate_hz=100.0)
     selection = select_order(record.timepts, record.inputs, record.outputs, max_poles=4)
     assert selection.chosen.structure == (2, 0)
+    assert selection.min_damping_ratio == 0.05
     assert len(selection.candidates) == 1 + 2 + 3 + 4
     first_order = next(c for c in selection.candidates if c.structure == (1, 0))
     assert first_order.fit_percent < selection.best.fit_percent - 5.0
