@@ -92,6 +92,28 @@ class LegInverseKinematics:
              wrap_angle(np.arctan2(d[1], d[0]) - yaw_target),
              np.linalg.norm(pB - pA) - self._rod.length]])
 
+    def level_sole_foot_angle(self, angles, iterations: int = 3) -> float:
+        """Foot-joint angle (rad) that levels the sole, the other angles fixed.
+
+        Call :meth:`set_pelvis_and_springs` with the *measured* pelvis pose
+        first: this keeps a stance foot flat on the ground whatever the
+        pelvis does.
+        """
+        q = np.asarray(angles, dtype=float).copy()
+        foot = IK_JOINTS.index("foot")
+        eps = 1e-6
+        for _ in range(iterations):
+            _, d = self.sole_pose(q)
+            slope = d[2] / np.linalg.norm(d)
+            q[foot] += eps
+            _, d2 = self.sole_pose(q)
+            q[foot] -= eps
+            derivative = (d2[2] / np.linalg.norm(d2) - slope) / eps
+            if abs(derivative) < 1e-9:
+                break
+            q[foot] = np.clip(q[foot] - slope / derivative, self._lower[foot], self._upper[foot])
+        return float(q[foot])
+
     def solve(self, p_target_W, yaw_target: float, initial_angles) -> LegIkResult:
         """Joint angles putting the sole centre at ``p_target_W`` with heading ``yaw_target``.
 

@@ -71,12 +71,21 @@ class WalkingControllerConfig:
     centre_line_guard: float = 0.05
     max_step: float = 0.5
     swing_apex: float = 0.10
+    sagittal_feedback_scale: float = 0.7
+    stance_lookahead: float = 0.03  # s
+    momentum_from_com_velocity: bool = False
+    sagittal_speed_gain: float = 1.5  # L_des = m H (gain * vx_d + speed integral)
+    # Slew-rate limits on the command the gait tracks: vx, vy (m/s^2),
+    # z (m/s), yaw rate (rad/s^2).
+    command_slew_limits: tuple[float, float, float, float] = (1.0, 0.6, 0.3, 1.5)
+    lateral_feedback_scale: float = 1.0
     swing_end_depth: float = 0.01
     footstep_freeze: float = 0.75
-    speed_integral_gain: float = 0.2
-    speed_integral_limit: float = 0.3  # m/s
+    speed_integral_gain: float = 0.5
+    speed_integral_limit: float = 0.5  # m/s
     heading_correction_gain: float = 0.3
     heading_correction_limit: float = 0.1  # rad
+    yaw_rate_damping: float = 0.1  # rad of pelvis-yaw target per rad/s of yaw rate
     swing_yaw_limit: float = 0.3  # rad, sole heading target relative to pelvis
     fixed_point_heights: tuple[float, ...] = (0.80, 0.85, 0.90, 0.95, 1.00)
     launch_time: float = 0.4  # s of double support before the first step
@@ -105,6 +114,7 @@ class WalkingController(LeafSystem):
         self._motor_of_ik = [IK_JOINTS.index(j) for j in names.LEG_MOTOR_JOINTS]
         self._kp = np.array([plant.GetJointActuatorByName(a).get_controller_gains().p
                              for a in names.ACTUATORS])
+
         fps = [SolveStandingFixedPoint(plant, h) for h in cfg.fixed_point_heights]
         self._fp_heights = np.asarray(cfg.fixed_point_heights)
         self._fp_torques = np.array([fp.motor_torques for fp in fps])
@@ -115,8 +125,9 @@ class WalkingController(LeafSystem):
         default_targets = fps[2].motor_positions(plant)
         self._targets = self.DeclareDiscreteState(default_targets)
         # Memory: [initialised, step index, lift-off xyz, footstep xyz,
-        # desired heading, speed integral, previous IK solutions (12)].
-        self._memory = self.DeclareDiscreteState(np.zeros(10 + 12))
+        # desired heading, speed integral, previous IK solutions (12),
+        # slew-limited command (4)].
+        self._memory = self.DeclareDiscreteState(np.zeros(10 + 12 + 4))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=cfg.policy_period, offset_sec=0.0,
                                                 update=self._update)
         self.DeclareStateOutputPort("motor_position_targets", self._targets)
@@ -150,10 +161,15 @@ class WalkingController(LeafSystem):
         cfg = self._config
         plant, ctx = self._plant, self._context
         x = self._state_port.Eval(context)
-        vx_d, vy_d, z_d, yaw_rate_d = self.clip_command(self._command_port.Eval(context))
+        command = self.clip_command(self._command_port.Eval(context))
         plant.SetPositionsAndVelocities(ctx, x)
         q = x[:plant.num_positions()]
         memory = context.get_discrete_state(self._memory).value().copy()
+        if memory[0] == 0.0:
+            memory[22:26] = [0.0, 0.0, x[6], 0.0]  # start from rest at the current height
+        max_change = np.asarray(cfg.command_slew_limits) * cfg.policy_period
+        memory[22:26] += np.clip(command - memory[22:26], -max_change, max_change)
+        vx_d, vy_d, z_d, yaw_rate_d = memory[22:26]
         X_WP = plant.EvalBodyPoseInWorld(ctx, self._pelvis)
         yaw = RollPitchYaw(X_WP.rotation()).yaw_angle()
         if memory[0] == 0.0:
@@ -173,8 +189,10 @@ class WalkingController(LeafSystem):
             R = plant.EvalBodyPoseInWorld(ctx, f).rotation().matrix()
             d = R @ self._sole_direction
             soles_yaw.append(float(np.arctan2(d[1], d[0])))
-        c, s = np.cos(yaw), np.sin(yaw)
-        R_HW = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])  # world -> heading
+        # Plan in the frame of the desired heading: the pelvis yaw swings
+        # within each step, the desired heading does not.
+        c, s = np.cos(psi_d), np.sin(psi_d)
+        R_HW = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])  # world -> planning frame
         v_H = R_HW @ com_v
         memory[9] = np.clip(memory[9] + cfg.speed_integral_gain * (vx_d - v_H[0])
                             * cfg.policy_period, -cfg.speed_integral_limit,
@@ -194,7 +212,9 @@ class WalkingController(LeafSystem):
             memory[5:8] = soles[swing]
         in_single_support = tau < cfg.single_support and not launching
         p_WP = X_WP.translation()
-        pelvis_xy = p_WP[:2].copy()
+        # The targets hold for a whole period: aim the stance legs at where
+        # the pelvis will be, or the position-only PD brakes the walk.
+        pelvis_xy = p_WP[:2] + cfg.stance_lookahead * com_v[:2]
 
         # Weight shares and pelvis pose for the stance IK.
         if launching:
@@ -216,7 +236,9 @@ class WalkingController(LeafSystem):
             r = (tau - cfg.single_support) / cfg.double_support
             share = np.zeros(2)
             share[stance], share[swing] = 1.0 - r, r
-        heading_fix = np.clip(cfg.heading_correction_gain * wrap_angle(psi_d - yaw),
+        yaw_rate = plant.EvalBodySpatialVelocityInWorld(ctx, self._pelvis).rotational()[2]
+        heading_fix = np.clip(cfg.heading_correction_gain * wrap_angle(psi_d - yaw)
+                              - cfg.yaw_rate_damping * (yaw_rate - yaw_rate_d),
                               -cfg.heading_correction_limit, cfg.heading_correction_limit)
         X_WP_desired = RigidTransform(RollPitchYaw(0.0, 0.0, yaw + heading_fix),
                                       [pelvis_xy[0], pelvis_xy[1], z_d])
@@ -226,17 +248,25 @@ class WalkingController(LeafSystem):
         for side in legs_on_ground:
             ik = self._ik[side]
             ik.set_pelvis_and_springs(X_WP_desired, q[self._spring_q[side]])
-            target = soles[side].copy()
-            angles[side] = ik.solve(target, soles_yaw[side], angles[side]).angles
+            angles[side] = ik.solve(soles[side], soles_yaw[side], angles[side]).angles
+            # Keep the sole flat on the ground: level it for the measured
+            # configuration rather than the desired pelvis pose.
+            ik.set_pelvis_and_springs(X_WP, q[self._spring_q[side]])
+            measured = q[ik.position_indices]
+            angles[side][IK_JOINTS.index("foot")] = ik.level_sole_foot_angle(measured)
 
         if in_single_support:
             # ALIP footstep for the swing leg.
             contact = np.array([soles[stance][0], soles[stance][1], 0.0])
             H = max(com[2], 0.5)
             omega = np.sqrt(GRAVITY / H)
-            L_W = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, contact).rotational()
-            L_H = R_HW @ L_W
             x_H = R_HW @ (com - contact)
+            if cfg.momentum_from_com_velocity:
+                # Point-mass (LIP) momentum: m * (r x v) about the contact.
+                L_W = self._mass * np.cross(com - contact, com_v)
+            else:
+                L_W = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, contact).rotational()
+            L_H = R_HW @ L_W
             t_rest = cfg.single_support - tau
             xs, Ls = self._alip(x_H[0], L_H[1], t_rest, H, omega)
             xl, Ll = self._alip(x_H[1], -L_H[0], t_rest, H, omega)
@@ -249,10 +279,14 @@ class WalkingController(LeafSystem):
             periodic = mH * cfg.half_step_width * omega * sh / (1.0 + ch)
             # Next stance is the swing leg: at the end of a left stance the
             # CoM moves right (lateral momentum below the commanded one).
-            Ls_des = mH * (vx_d + memory[9])
+            Ls_des = mH * (cfg.sagittal_speed_gain * vx_d + memory[9])
             Ll_des = mH * vy_d + (-periodic if swing == 0 else periodic)
-            x0s = (Ls_des - ch * Ls) / (mH * omega * sh)
-            x0l = (Ll_des - ch * Ll) / (mH * omega * sh)
+            # x0: CoM relative to the new foot at the start of its stance:
+            # the periodic-gait value plus feedback on the predicted momentum
+            # error (scale 1 would be ALIP deadbeat).
+            beta_s, beta_l = cfg.sagittal_feedback_scale, cfg.lateral_feedback_scale
+            x0s = (Ls_des * (1 - ch) - beta_s * ch * (Ls - Ls_des)) / (mH * omega * sh)
+            x0l = (Ll_des * (1 - ch) - beta_l * ch * (Ll - Ll_des)) / (mH * omega * sh)
             step_s, step_l = -x0s, -x0l
             # Footstep relative to the predicted CoM: keep off the centre line.
             side_sign = 1.0 if swing == 0 else -1.0
@@ -284,6 +318,7 @@ class WalkingController(LeafSystem):
 
         memory[10:16], memory[16:22] = angles
         targets = np.concatenate([angles[0][self._motor_of_ik], angles[1][self._motor_of_ik]])
+
         targets += (share.repeat(5) * self._stance_torques(z_d)) / self._kp
         discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
         discrete_state.get_mutable_vector(self._targets).SetFromVector(targets)
