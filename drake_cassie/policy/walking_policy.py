@@ -1,0 +1,163 @@
+"""The learned walking policy as a Drake actor.
+
+::
+
+    command [vx_d, vy_d, z_d, yaw_rate_d] --+
+      (heading-frame m/s, m/s, m, rad/s)    |
+    cassie_state (plant state, q then v) ---+--> WalkingPolicy --> motor_position_targets
+                                                                  (10, rad, MOTOR_JOINTS)
+
+Every ``policy_period`` seconds (periodic discrete update, offset 0) it
+forms the observation of :mod:`drake_cassie.policy.observation`, runs the
+network, holds the new targets in discrete state and pushes the (state,
+action) pair into its history, also discrete state; an initialisation
+event resets a tick counter, and the first tick pads the history with its
+state and the nominal posture and starts the reference heading at its yaw
+(all discrete state). So
+a Simulator run is reproducible, and re-initialising the context
+(``Simulator.Initialize``) starts the policy afresh.
+
+Inference is deterministic: the network is in eval mode, runs under
+``torch.inference_mode()`` (no autograd) on one thread
+(``torch.set_num_threads(1)``, process-wide, set at construction and
+checked every tick).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import torch
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import Context, LeafSystem
+
+from drake_cassie import names
+from drake_cassie.policy.checkpoint import CheckpointError, PolicyModel, load_policy, plant_pd_gains
+from drake_cassie.policy.observation import (PAIR_SIZE, StateFeatureExtractor, flat_observation,
+                                             gait_clock, initial_history, push_history,
+                                             wrap_angle)
+
+RATIO_TOLERANCE = 1e-9
+
+
+class WalkingPolicy(LeafSystem):
+    """A PolicyModel driving Cassie through the actor ports.
+
+    Args:
+      plant: the Cassie plant (for the state layout and a check of its PD
+        gains and time step against the checkpoint's).
+      model: the policy (see :func:`~drake_cassie.policy.checkpoint.load_policy`).
+      check_plant_gains: raise CheckpointError if the plant's PD gains differ
+        from those the policy was trained with.
+    """
+
+    def __init__(self, plant: MultibodyPlant, model: PolicyModel, *,
+                 check_plant_gains: bool = True):
+        super().__init__()
+        spec = model.spec
+        self._model = model
+        self._network = model.network.eval()
+        self.policy_period = spec.policy_period
+        time_step = plant.time_step()
+        if time_step > 0:
+            ratio = spec.policy_period / time_step
+            if abs(ratio - round(ratio)) > RATIO_TOLERANCE * max(1.0, ratio):
+                raise CheckpointError(
+                    f"policy_period {spec.policy_period} s is not a whole number of plant "
+                    f"time steps ({time_step} s); ratio {ratio}")
+        if check_plant_gains and spec.pd_gains is not None:
+            received = plant_pd_gains(plant)
+            for joint in names.MOTOR_JOINTS:
+                if not np.allclose(received[joint], spec.pd_gains[joint], rtol=1e-9, atol=0):
+                    raise CheckpointError(
+                        f"the plant's PD gains on '{joint}' differ from the policy's: expected "
+                        f"[kp, kd] = {spec.pd_gains[joint]}, received {received[joint]}")
+        torch.set_num_threads(1)
+        self._features = StateFeatureExtractor(plant)
+        self._nominal = np.asarray(spec.nominal_motor_positions, dtype=float)
+        self._gait_period = spec.observation.gait_period
+        self._history_length = spec.observation.history_length
+        self._encoder_length = spec.observation.encoder_history_length
+        self._buffer_length = spec.observation.buffer_length
+        nx = plant.num_positions() + plant.num_velocities()
+        self._command_port = self.DeclareVectorInputPort(name="command", size=4)
+        self._state_port = self.DeclareVectorInputPort(name="cassie_state", size=nx)
+        self._targets_index = self.DeclareDiscreteState(self._nominal)
+        self._heading_index = self.DeclareDiscreteState(1)  # reference heading psi (rad)
+        self._ticks_index = self.DeclareDiscreteState(1)  # ticks since initialisation
+        self._history_index = self.DeclareDiscreteState(
+            np.zeros(max(self._buffer_length, 1) * PAIR_SIZE))
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self.policy_period, offset_sec=0.0,
+                                                update=self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
+        self.DeclareStateOutputPort("motor_position_targets", self._targets_index)
+
+    @property
+    def model(self) -> PolicyModel:
+        return self._model
+
+    def history(self, context: Context) -> np.ndarray:
+        """The (state, action) history buffer (buffer_length, 44), newest first."""
+        value = context.get_discrete_state(self._history_index).get_value()
+        return np.asarray(value).reshape(-1, PAIR_SIZE)[:self._buffer_length]
+
+    def ticks(self, context: Context) -> int:
+        """Policy ticks since the context was initialised."""
+        return int(context.get_discrete_state(self._ticks_index).GetAtIndex(0))
+
+    def _initialize(self, context, discrete_state):
+        # The history and heading reference start at the first tick, from the
+        # state seen there (at t = 0 that is after the plant's first step).
+        discrete_state.get_mutable_vector(self._ticks_index).SetAtIndex(0, 0.0)
+        discrete_state.get_mutable_vector(self._targets_index).SetFromVector(self._nominal)
+
+    def infer(self, observation: np.ndarray, encoder_history: np.ndarray | None) -> np.ndarray:
+        """Network forward pass on one raw observation (and encoder history): targets (rad)."""
+        if torch.get_num_threads() != 1:
+            torch.set_num_threads(1)
+        with torch.inference_mode():
+            obs = torch.from_numpy(observation.astype(np.float32))[None]
+            hist = None
+            if self._network.uses_encoder:
+                hist = torch.from_numpy(encoder_history.astype(np.float32))[None]
+            return self._network(obs, hist)[0].numpy().astype(float)
+
+    def _update(self, context, discrete_state):
+        command = self._command_port.Eval(context)
+        if not np.all(np.isfinite(command)):
+            raise ValueError(f"WalkingPolicy: command is not finite: {command}")
+        x = self._state_port.Eval(context)
+        state = self._features(x)
+        yaw = self._features.yaw(x)
+        ticks = self.ticks(context)
+        if ticks == 0:
+            history = initial_history(state, self._nominal, self._buffer_length)
+            heading = yaw
+        else:
+            history = self.history(context)
+            heading = context.get_discrete_state(self._heading_index).GetAtIndex(0)
+        heading += self.policy_period * command[3]
+        heading_error = np.array([wrap_angle(yaw - heading)])
+        clock = gait_clock(context.get_time(), self._gait_period)
+        observation = flat_observation(command, heading_error, clock, state, history,
+                                       self._history_length)
+        targets = self.infer(observation, history[:self._encoder_length])
+        if not np.all(np.isfinite(targets)):
+            raise ValueError(f"WalkingPolicy: the network returned non-finite targets {targets} "
+                             f"at t = {context.get_time():.3f} s")
+        discrete_state.get_mutable_vector(self._targets_index).SetFromVector(targets)
+        discrete_state.get_mutable_vector(self._heading_index).SetAtIndex(0, heading)
+        discrete_state.get_mutable_vector(self._ticks_index).SetAtIndex(0, ticks + 1.0)
+        if self._buffer_length > 0:
+            discrete_state.get_mutable_vector(self._history_index).SetFromVector(
+                push_history(history, state, targets).ravel())
+
+
+def policy_actor(policy: PolicyModel | str | os.PathLike, **kwargs):
+    """An actor factory ``make_actor(plant) -> WalkingPolicy`` (for ``MakeCassieWalker``).
+
+    ``policy`` is a PolicyModel or a checkpoint path (loaded once, here).
+    """
+    model = policy if isinstance(policy, PolicyModel) else load_policy(policy)
+    return lambda plant: WalkingPolicy(plant, model, **kwargs)
