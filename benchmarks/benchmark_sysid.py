@@ -13,6 +13,9 @@ and the wall time of the fit. Peers on the same data: python-control
 Targets (issue 3): |fit - true fit| <= 0.05 points, dominant poles within
 3 %, <= 0.3 s per channel decimated, <= 1.5 s at full rate.
 
+A decoupling demo runs the paired-chirp test on a synthetic 4-channel walker
+with an injected rate limit and cross-coupling (see decoupling_demo).
+
 Writes results/benchmark_sysid.json and the PNGs under diagrams/sysid/.
 """
 
@@ -41,7 +44,8 @@ from drake_cassie import paths  # noqa: E402
 from drake_cassie.sysid import _lti, plots  # noqa: E402
 from drake_cassie.sysid.analysis import (PAPER_CUTOFF_FREQUENCY_HZ, dominant_poles,  # noqa: E402
                                          estimate_cutoff_frequency, fit_versus_frequency,
-                                         pole_relative_errors, significant_poles)
+                                         pole_relative_errors, run_decoupling_study,
+                                         significant_poles)
 from drake_cassie.sysid.excitation import ChannelExcitation, CompositeSchedule, composite_excitation  # noqa: E402
 from drake_cassie.sysid.fitting import decimate, fit_transfer_function  # noqa: E402
 from drake_cassie.sysid.metrics import (PAPER_LOWPASS_CUTOFF_HZ, compare, fit_percent,  # noqa: E402
@@ -121,20 +125,23 @@ def score(model: IdentifiedTransferFunction, true_model: IdentifiedTransferFunct
 
 def run_ours(true_model, data, *, fit_sample_rate_hz, repeats):
     """Our fit (SRIVC + output-error refinement); wall time = median over repeats."""
-    times, result = [], None
+    times, cpu_times, result = [], [], None
     for _ in range(repeats):
+        cpu_start = time.process_time()
         result = fit_transfer_function(data["timepts"], data["inputs"], data["outputs"],
                                        true_model.num_poles, true_model.num_zeros,
                                        fit_sample_rate_hz=fit_sample_rate_hz,
                                        input_name=true_model.input_name,
                                        output_name=true_model.output_name,
                                        provenance={"seed": data["seed"], "benchmark": "synthetic"})
+        cpu_times.append(time.process_time() - cpu_start)
         times.append(result[1].wall_time_s)
     model, diagnostics = result
     label = "ours 100 Hz" if fit_sample_rate_hz else "ours 2 kHz"
     row = score(model, true_model, data, output_offset=diagnostics.output_offset,
                 wall_time_s=statistics.median(times), method=label,
                 extra_scores=fit_sample_rate_hz is not None)
+    row["cpu_time_s"] = statistics.median(cpu_times)
     row["warnings"] = diagnostics.warnings
     return row, model, diagnostics
 
@@ -153,9 +160,9 @@ def _continuous_from_zoh(Ad, Bd, Cd, Dd, dt) -> IdentifiedTransferFunction | Non
     return IdentifiedTransferFunction(numerator[0], denominator, "u", "y")
 
 
-def _score_peer(model, true_model, data, wall_time, method, note):
+def _score_peer(model, true_model, data, wall_time, method, note, cpu_time):
     if model is None:
-        return {"channel": true_model.output_name, "method": method, "fit_percent": float("nan"),
+        return {"cpu_time_s": cpu_time, "channel": true_model.output_name, "method": method, "fit_percent": float("nan"),
                 "true_fit_percent": fit_percent(data["outputs"], data["clean"]),
                 "fit_gap": float("nan"), "dominant_pole_error": float("nan"),
                 "significant_pole_error": float("nan"), "wall_time_s": wall_time,
@@ -166,6 +173,7 @@ def _score_peer(model, true_model, data, wall_time, method, note):
     row = score(model, true_model, data, output_offset=offset, wall_time_s=wall_time,
                 method=method, extra_scores=False)
     row["note"] = note
+    row["cpu_time_s"] = cpu_time
     return row
 
 
@@ -173,18 +181,18 @@ def run_python_control(true_model, data, *, rate_hz=20.0, markov_length=200):
     """python-control: Markov parameters by least squares, then ERA of the model order."""
     import control
     factor = int(round(SAMPLE_RATE_HZ / rate_hz))
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     u = decimate(data["inputs"], factor)
     y = decimate(data["outputs"], factor)
     markov = control.markov(y - y[0], u - u[0], markov_length)
     half = markov_length // 2 - 1
     system, _ = control.eigensys_realization(markov, true_model.num_poles, m=half, n=half,
                                              dt=1.0 / rate_hz)
-    wall_time = time.perf_counter() - start
+    wall_time, cpu_time = time.perf_counter() - start, time.process_time() - cpu_start
     model = _continuous_from_zoh(np.asarray(system.A), np.asarray(system.B), np.asarray(system.C),
                                  np.asarray(system.D), 1.0 / rate_hz)
     return _score_peer(model, true_model, data, wall_time, f"python-control ERA {rate_hz:g} Hz",
-                       f"control {control.__version__}, {markov_length} Markov parameters")
+                       f"control {control.__version__}, {markov_length} Markov parameters", cpu_time)
 
 
 def run_nfoursid(true_model, data, *, rate_hz=10.0, block_rows=20):
@@ -193,24 +201,24 @@ def run_nfoursid(true_model, data, *, rate_hz=10.0, block_rows=20):
     import pandas
     from nfoursid.nfoursid import NFourSID
     factor = int(round(SAMPLE_RATE_HZ / rate_hz))
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     u = decimate(data["inputs"], factor)
     y = decimate(data["outputs"], factor)
     frame = pandas.DataFrame({"u": u - u[0], "y": y - y[0]})
     identifier = NFourSID(frame, output_columns=["y"], input_columns=["u"], num_block_rows=block_rows)
     identifier.subspace_identification()
     system, _ = identifier.system_identification(rank=true_model.num_poles)
-    wall_time = time.perf_counter() - start
+    wall_time, cpu_time = time.perf_counter() - start, time.process_time() - cpu_start
     model = _continuous_from_zoh(system.a, system.b, system.c, system.d, 1.0 / rate_hz)
     version = getattr(nfoursid, "__version__", "installed")
     return _score_peer(model, true_model, data, wall_time, f"nfoursid {rate_hz:g} Hz",
-                       f"nfoursid {version}, {block_rows} block rows")
+                       f"nfoursid {version}, {block_rows} block rows", cpu_time)
 
 
 def format_table(rows) -> str:
     """Fixed-width results table."""
     header = (f"{'channel':<9} {'method':<24} {'fit %':>8} {'true %':>8} {'gap':>7} "
-              f"{'dom.pole':>9} {'all poles':>9} {'5-step %':>9} {'LP5Hz %':>8} {'time s':>7}")
+              f"{'dom.pole':>9} {'all poles':>9} {'5-step %':>9} {'LP5Hz %':>8} {'wall s':>7} {'cpu s':>6}")
     lines = [header, "-" * len(header)]
     for row in rows:
         def number(key, fmt):
@@ -221,25 +229,71 @@ def format_table(rows) -> str:
             f"{number('true_fit_percent', '8.3f'):>8} {number('fit_gap', '+7.3f'):>7} "
             f"{number('dominant_pole_error', '8.2%'):>9} {number('significant_pole_error', '8.2%'):>9} "
             f"{number('five_step_fit_percent', '9.3f'):>9} {number('lowpass_fit_percent', '8.3f'):>8} "
-            f"{number('wall_time_s', '7.3f'):>7}")
+            f"{number('wall_time_s', '7.3f'):>7} {number('cpu_time_s', '6.3f'):>6}")
     return "\n".join(lines)
 
 
 def check_targets(rows) -> list[str]:
-    """One PASS/FAIL line per target and channel for our two configurations."""
+    """One PASS/FAIL line per target and channel for our two configurations.
+
+    Time targets are judged on wall time, as the issue states; CPU time of
+    the process is shown beside it because the machine is shared.
+    """
     lines = []
     for row in rows:
         if not row["method"].startswith("ours"):
             continue
         time_target = TARGET_TIME_DECIMATED_S if "100 Hz" in row["method"] else TARGET_TIME_FULL_RATE_S
         checks = [
-            (f"|fit gap| <= {TARGET_FIT_GAP}", abs(row["fit_gap"]) <= TARGET_FIT_GAP),
-            (f"dominant poles <= {TARGET_POLE_ERROR:.0%}", row["dominant_pole_error"] <= TARGET_POLE_ERROR),
-            (f"time <= {time_target} s", row["wall_time_s"] <= time_target),
+            (f"|fit gap| <= {TARGET_FIT_GAP}", abs(row["fit_gap"]) <= TARGET_FIT_GAP, ""),
+            (f"dominant poles <= {TARGET_POLE_ERROR:.0%}",
+             row["dominant_pole_error"] <= TARGET_POLE_ERROR, ""),
+            (f"wall time <= {time_target} s", row["wall_time_s"] <= time_target,
+             f" (cpu {row['cpu_time_s']:.3f} s: {'PASS' if row['cpu_time_s'] <= time_target else 'FAIL'})"),
         ]
         lines.append(f"{row['channel']:<9} {row['method']:<12} " + "  ".join(
-            f"{name}: {'PASS' if ok else 'FAIL'}" for name, ok in checks))
+            f"{name}: {'PASS' if ok else 'FAIL'}{extra}" for name, ok, extra in checks))
     return lines
+
+
+DEMO_RATE_LIMIT = 2.0 * np.pi * PAPER_CUTOFF_FREQUENCY_HZ * 1.0   # m/s^2: a 1 m/s chirp saturates at 0.6 Hz
+DEMO_COUPLING_GAIN = 0.2                                          # (m/s) per (rad/s), yaw rate -> vx
+
+
+def decoupling_demo(paper, *, seed: int, sample_rate_hz: float = 100.0):
+    """Decoupling test on a synthetic 4-channel walker with known defects.
+
+    The walker is the paper's diagonal model plus two injected defects, so
+    the table has something to find: a rate limit on vx_desired (linearity
+    breaks above ~0.6 Hz for a 1 m/s chirp) and a coupling of
+    yaw_rate_desired into vx through 0.2 * 2 / (s + 2). Outputs get the same
+    noise and 1.25 Hz oscillation as the main benchmark.
+    """
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / sample_rate_hz
+    channels = [EXCITATION[name] for name in paper.output_names]
+
+    def walker(timepts, inputs):
+        commands = inputs.copy()
+        step = DEMO_RATE_LIMIT * dt
+        limited = commands[:, 0].copy()
+        for k in range(1, limited.size):
+            limited[k] = limited[k - 1] + np.clip(commands[k, 0] - limited[k - 1], -step, step)
+        commands[:, 0] = limited
+        outputs = np.column_stack([
+            _lti.simulate_tf(c.numerator, c.denominator, dt, commands[:, k])
+            for k, c in enumerate(paper.channels)])
+        outputs[:, 0] += DEMO_COUPLING_GAIN * _lti.simulate_tf([2.0], [1.0, 2.0], dt, commands[:, 3])
+        phase = rng.uniform(0.0, 2.0 * np.pi, 4)
+        outputs += rng.normal(0.0, NOISE_SIGMA, outputs.shape)
+        outputs += OSCILLATION_AMPLITUDE * np.sin(2.0 * np.pi * STEPPING_FREQUENCY_HZ * timepts[:, None] + phase)
+        return outputs
+
+    orders = [(c.num_poles, c.num_zeros) for c in paper.channels]
+    table, _ = run_decoupling_study(walker, channels, orders, sample_rate_hz=sample_rate_hz,
+                                    duration=100.0, lead_in=5.0,
+                                    output_names=paper.output_names)
+    return table
 
 
 def main(argv=None):
@@ -293,6 +347,7 @@ def main(argv=None):
                                 "chosen": list(selection.chosen.structure),
                                 "wall_time_s": time.perf_counter() - start}
 
+    decoupling = decoupling_demo(paper, seed=args.seed + 100)
     table = format_table(rows)
     print(f"Synthetic data: {500 * args.duration_scale:g} s at {SAMPLE_RATE_HZ:g} Hz per channel, "
           f"white noise sigma {NOISE_SIGMA}, {OSCILLATION_AMPLITUDE} x sin(2 pi {STEPPING_FREQUENCY_HZ} t)")
@@ -312,6 +367,11 @@ def main(argv=None):
               f"{paper.channel(name).num_zeros} zeros; {selection['wall_time_s']:.1f} s):")
         print(selection["table"])
 
+    print("\nDecoupling demo (synthetic walker: paper model + rate limit on vx_desired + "
+          f"{DEMO_COUPLING_GAIN} yaw_rate_desired -> vx coupling), fit %:")
+    print(decoupling.format())
+    print(decoupling.format(before_cutoff=True))
+
     results = {
         "description": "sysid benchmark on synthetic data from the paper's CNN-policy transfer functions",
         "settings": {"duration_s": 500 * args.duration_scale, "sample_rate_hz": SAMPLE_RATE_HZ,
@@ -326,16 +386,17 @@ def main(argv=None):
         "cutoff_hz": {k: (v if np.isfinite(v) else None) for k, v in cutoffs.items()},
         "fit_versus_frequency": {k: c.to_rows() for k, c in curves.items()},
         "order_selection": selections,
+        "decoupling_demo": decoupling.to_dict(),
     }
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(results, indent=2, default=float) + "\n")
     print(f"\nwrote {args.output}")
 
     if str(args.diagrams):
-        write_plots(args.diagrams, paper, recovered, datasets, curves, cutoffs)
+        write_plots(args.diagrams, paper, recovered, datasets, curves, cutoffs, decoupling)
 
 
-def write_plots(directory: Path, paper, recovered, datasets, curves, cutoffs):
+def write_plots(directory: Path, paper, recovered, datasets, curves, cutoffs, decoupling):
     """The four figures of the issue, for the recovered models."""
     data, (model, diagnostics) = datasets["vx"], recovered["vx"]
     predicted = simulate(model, data["timepts"], data["inputs"], output_offset=diagnostics.output_offset)
@@ -352,14 +413,21 @@ def write_plots(directory: Path, paper, recovered, datasets, curves, cutoffs):
         models += [true_model, recovered[true_model.output_name][0]]
         labels += [f"{true_model.output_name} paper", f"{true_model.output_name} recovered"]
         styles += ["-", "--"]
-    written.append(plots.plot_pole_zero_map(models, directory / "pole_zero_map.png", labels=labels,
-                                            title="Paper vs recovered"))
+    written.append(plots.plot_pole_zero_map(
+        models, directory / "pole_zero_map.png", labels=labels, group_size=2,
+        title="Paper (x, o) vs recovered (+, square): poles, zeros"))
     written.append(plots.plot_bode(models, directory / "bode.png", labels=labels, styles=styles,
                                    title="Paper (solid) vs recovered (dashed)"))
     written.append(plots.plot_fit_versus_frequency(
         list(curves.values()), directory / "fit_vs_frequency.png", labels=list(curves),
         cutoffs_hz=[cutoffs[k] for k in curves], reference_cutoff_hz=PAPER_CUTOFF_FREQUENCY_HZ,
         title="Recovered models on 10 s chirp windows (linear synthetic data)"))
+    written.append(plots.plot_decoupling_table(
+        decoupling, directory / "decoupling_demo.png",
+        title="Decoupling demo (injected yaw -> vx coupling)"))
+    written.append(plots.plot_decoupling_table(
+        decoupling, directory / "decoupling_demo_before_cutoff.png", before_cutoff=True,
+        title=f"Decoupling demo, before the chirp reaches {decoupling.cutoff_hz:g} Hz"))
     for path in written:
         print(f"wrote {path} ({path.stat().st_size // 1024} kB)")
 

@@ -42,7 +42,7 @@ def foh_discretize(A, B, C, D, dt: float):
     augmented[:n, :n] = A * dt
     augmented[:n, n:n + m] = B * dt
     augmented[n:n + m, n + m:] = np.eye(m)
-    exponential = scipy.linalg.expm(augmented)
+    exponential = _expm(augmented)
     phi = exponential[:n, :n]
     gamma1 = exponential[:n, n:n + m]
     gamma2 = exponential[:n, n + m:]
@@ -66,7 +66,7 @@ class DiscreteLti:
         self._sections = []      # per output: (sos or None, delay)
         if self.order == 0:
             return
-        self.poles = scipy.linalg.eigvals(self.Ad)
+        self.poles = np.linalg.eigvals(self.Ad)
         pole_pairs = _pair_roots(self.poles)
         identity = np.eye(self.order)
         for row in range(self.num_outputs):
@@ -96,29 +96,37 @@ class DiscreteLti:
             return np.full(self.num_outputs, np.nan)
         return (self.Cd @ np.linalg.solve(matrix, self.Bd) + self.Dd)[:, 0]
 
-    def simulate(self, inputs, *, from_rest: bool = False) -> np.ndarray:
+    def simulate(self, inputs, *, from_rest: bool = False, rows=None, out=None) -> np.ndarray:
         """Outputs, shape (N, num_outputs), starting at the equilibrium for inputs[0].
 
         With ``from_rest`` (or for a system with a pole at z = 1) the state
-        starts at zero instead.
+        starts at zero instead. ``rows`` (a slice or index list) computes only
+        those outputs, in that order; ``out`` (shape (N, len(rows))) receives
+        them without an extra copy.
         """
         inputs = np.asarray(inputs, dtype=float)
-        outputs = np.empty((inputs.size, self.num_outputs))
+        selected = list(range(self.num_outputs))
+        if rows is not None:
+            selected = selected[rows] if isinstance(rows, slice) else list(rows)
+        outputs = np.empty((inputs.size, len(selected))) if out is None else out
         if self.order == 0:
-            return inputs[:, None] * self.Dd[:, 0][None, :]
-        gains = self.steady_state_gains()
+            outputs[:] = inputs[:, None] * self.Dd[selected, 0][None, :]
+            return outputs
+        gains = self.steady_state_gains()[selected]
         u0 = 0.0 if (from_rest or not np.all(np.isfinite(gains))) else float(inputs[0])
         deviation = inputs - u0 if u0 != 0.0 else inputs
-        for row, (sos, delay) in enumerate(self._sections):
+        for row, (sos, delay) in enumerate(self._sections[k] for k in selected):
             if sos is None:
                 outputs[:, row] = 0.0
                 continue
             response = scipy.signal.sosfilt(sos, deviation)
             if delay:
-                response = np.concatenate([np.zeros(delay), response[:-delay]])
-            outputs[:, row] = response
-        if u0 != 0.0:
-            outputs += gains[None, :] * u0
+                outputs[:delay, row] = 0.0
+                outputs[delay:, row] = response[:-delay]
+            else:
+                outputs[:, row] = response
+            if u0 != 0.0:
+                outputs[:, row] += gains[row] * u0
         return outputs
 
 
@@ -155,6 +163,28 @@ def derivative_filter_bank(denominator, dt: float) -> DiscreteLti:
     D = np.zeros((n + 1, 1))
     D[0, 0] = 1.0
     return DiscreteLti(*foh_discretize(A, B, C, D, dt))
+
+
+def _expm(matrix: np.ndarray) -> np.ndarray:
+    """Matrix exponential of a small matrix: Taylor series with scaling and squaring.
+
+    Pure NumPy on tiny arrays. ``scipy.linalg.expm`` is as accurate, but
+    its BLAS calls wake OpenBLAS's thread pool, which on a small shared
+    machine costs up to a millisecond per call; this is called for every
+    filter the fit builds. The series is truncated at order 16 after scaling
+    the 1-norm below 0.25 (remainder < 0.25^17 / 17! ~ 1e-25 relative).
+    """
+    norm = float(np.max(np.sum(np.abs(matrix), axis=1))) if matrix.size else 0.0
+    squarings = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
+    scaled = matrix / (2.0 ** squarings)
+    term = np.eye(matrix.shape[0])
+    result = term.copy()
+    for order in range(1, 17):
+        term = term @ scaled / order
+        result += term
+    for _ in range(squarings):
+        result = result @ result
+    return result
 
 
 def _pencil_zeros(Ad, Bd, c_row, d_value) -> np.ndarray:

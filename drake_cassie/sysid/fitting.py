@@ -51,8 +51,11 @@ MIN_SAMPLES_PER_PARAMETER = 10
 MAX_POLES = 10
 """Largest number of poles accepted (coefficient fits beyond this are ill-conditioned)."""
 
-COST_TOLERANCE = 1e-7
+COST_TOLERANCE = 1e-6
 """SRIVC also stops when the free-run squared error changes by less than this fraction."""
+
+FULL_RATE_MAX_PASSES = 2
+"""Full-rate SRIVC passes after starting from the decimated fit (each pass filters the whole record)."""
 
 MAX_DIVERGING_PASSES = 5
 """SRIVC gives up after this many consecutive estimates whose free run diverges."""
@@ -116,6 +119,7 @@ def fit_transfer_function(timepts, inputs, outputs, num_poles: int, num_zeros: i
                           input_name: str = "u", output_name: str = "y",
                           provenance: dict | None = None, max_iterations: int = 20,
                           tolerance: float = 1e-5, initial_denominator=None,
+                          initial_model: IdentifiedTransferFunction | None = None,
                           score_full_rate: bool = True,
                           ) -> tuple[IdentifiedTransferFunction, FitDiagnostics]:
     """Fit G(s) = B(s)/A(s) with ``num_poles`` poles and ``num_zeros`` zeros.
@@ -145,6 +149,10 @@ def fit_transfer_function(timepts, inputs, outputs, num_poles: int, num_zeros: i
             prefilter. Default: at full rate on a long record, the
             denominator of a quick SRIVC fit at DEFAULT_FIT_SAMPLE_RATE_HZ;
             otherwise distinct real poles spread around the record's bandwidth.
+        initial_model: optional starting model (any structure with at most
+            num_poles poles and num_zeros zeros, e.g. a lower-order fit): its
+            coefficients, padded with a fast pole at 3 x its largest pole
+            magnitude, start both SRIVC and the refinement.
         score_full_rate: also simulate on the full-rate record for
             ``fit_percent`` and ``predicted_outputs`` (else both refer to the
             fit rate).
@@ -192,17 +200,27 @@ def fit_transfer_function(timepts, inputs, outputs, num_poles: int, num_zeros: i
     u_dev = u_fit - u0
     flags: list[str] = []
 
-    if initial_denominator is None:
+    iteration_limit = max_iterations
+    start_theta = None                  # a complete parameter guess, if one is known
+    if initial_model is not None:
+        if initial_denominator is not None:
+            raise ValueError("pass initial_model or initial_denominator, not both")
+        start_theta = _theta_from_model(initial_model, num_poles, num_zeros, u0, estimate_offset)
+        initial_denominator, initial_numerator, initial_offset = _unpack(start_theta, num_poles,
+                                                                         num_zeros)
+    elif initial_denominator is None:
         coarse = max(1, int(round(sample_rate_hz / DEFAULT_FIT_SAMPLE_RATE_HZ)))
         if factor == 1 and coarse > 1 and -(-timepts.size // coarse) >= 5 * needed:
-            # Full-rate fit of a long record: start from the cheap decimated fit.
-            coarse_theta, _, _ = _srivc(decimate(inputs, coarse) - u0, decimate(outputs, coarse),
-                                        dt * coarse, num_poles, num_zeros, estimate_offset,
-                                        _default_prefilter(num_poles, None, decimate(outputs, coarse),
-                                                           dt * coarse),
-                                        max_iterations, tolerance)
+            # Full-rate fit of a long record: start from the cheap decimated fit,
+            # then polish with a few full-rate passes.
+            start_theta, _, _ = _srivc(decimate(inputs, coarse) - u0, decimate(outputs, coarse),
+                                       dt * coarse, num_poles, num_zeros, estimate_offset,
+                                       _default_prefilter(num_poles, None, decimate(outputs, coarse),
+                                                          dt * coarse),
+                                       max_iterations, tolerance)
             initial_denominator, initial_numerator, initial_offset = _unpack(
-                coarse_theta, num_poles, num_zeros)
+                start_theta, num_poles, num_zeros)
+            iteration_limit = min(max_iterations, FULL_RATE_MAX_PASSES)
         else:
             initial_denominator = _default_prefilter(num_poles, u_dev, y_fit, dt_fit)
             initial_numerator = initial_offset = None
@@ -215,9 +233,12 @@ def fit_transfer_function(timepts, inputs, outputs, num_poles: int, num_zeros: i
         initial_numerator = initial_offset = None
     theta, iterations, converged = _srivc(u_dev, y_fit, dt_fit, num_poles, num_zeros,
                                           estimate_offset, initial_denominator,
-                                          max_iterations, tolerance, initial_numerator,
+                                          iteration_limit, tolerance, initial_numerator,
                                           initial_offset)
-    if not converged:
+    if start_theta is not None and (_cost(start_theta, u_dev, y_fit, dt_fit, num_poles)
+                                    < _cost(theta, u_dev, y_fit, dt_fit, num_poles)):
+        theta = start_theta             # SRIVC wandered off a better starting model
+    if not converged and iteration_limit == max_iterations:
         flags.append(f"SRIVC did not converge in {max_iterations} iterations")
     method = "srivc"
     evaluations = 0
@@ -299,7 +320,6 @@ def _srivc(u, y, dt, n, m, estimate_offset, prefilter, max_iterations, tolerance
     and refined by a constant regressor at each pass (a filtered jump of y at
     t = 0 would otherwise bias every pass whose prefilter differs from A).
     """
-    ones = np.ones((y.size, 1))
     offset = _initial_level(y, dt) if estimate_offset else 0.0
     if estimate_offset and initial_offset is not None:
         offset = float(initial_offset)
@@ -310,15 +330,27 @@ def _srivc(u, y, dt, n, m, estimate_offset, prefilter, max_iterations, tolerance
     best_theta, best_cost, previous_cost = None, np.inf, np.inf
     last_theta = None
     diverging = 0                       # consecutive passes whose free run blows up
+    # One work array, W = [target | Y_(n-1..0) | U_(m..0) | (1) | X_(n-1..0)], with
+    # target = s^n/A y, Y = s^k/A y, U = s^k/A u, X = s^k/A x (instrument);
+    # regressors [-Y, U, 1], instruments [-X, U, 1]. Normal equations from one
+    # Gram matrix W^T W: the long arrays are written once and read once.
+    e = int(estimate_offset)
+    width = 1 + n + (m + 1) + e + n
+    work = np.empty((width, y.size)).T          # column-major: each column contiguous
+    if e:
+        work[:, 1 + n + m + 1] = 1.0
+    y_columns = slice(0, n + 1)
+    u_columns = slice(n + 1, n + m + 2)
+    x_columns = slice(n + m + 2 + e, width)
+    signs = np.ones(width)
+    signs[1:n + 1] = -1.0
+    signs[x_columns] = -1.0
+    regressor_index = np.arange(1, n + m + 2 + e)
+    instrument_index = np.concatenate([np.arange(x_columns.start, width),
+                                       np.arange(n + 1, n + m + 2 + e)])
     for iterations in range(1, max_iterations + 1):
         stable_prefilter = _stabilised(prefilter)
         bank = _lti.derivative_filter_bank(stable_prefilter, dt)
-        with np.errstate(over="ignore", invalid="ignore"):
-            filtered_y = bank.simulate(y - offset, from_rest=True)
-            filtered_u = bank.simulate(u, from_rest=True)[:, n - m:]
-        columns = [-filtered_y[:, 1:], filtered_u] + ([ones] if estimate_offset else [])
-        regressors = np.hstack(columns)
-        target = filtered_y[:, 0]
         # Instrument: a noise-free output built from u alone. Before any model
         # exists, the prefilter's unit-gain low-pass of u (basic IV); least
         # squares there would fit coloured output noise (e.g. a stepping
@@ -326,12 +358,16 @@ def _srivc(u, y, dt, n, m, estimate_offset, prefilter, max_iterations, tolerance
         instrument_numerator = (numerator if numerator is not None
                                 else stable_prefilter[-1:])
         with np.errstate(over="ignore", invalid="ignore"):
+            bank.simulate(y - offset, from_rest=True, out=work[:, y_columns])
+            bank.simulate(u, from_rest=True, rows=slice(n - m, n + 1), out=work[:, u_columns])
             noise_free = _simulate_deviation(instrument_numerator, stable_prefilter, dt, u)
-            filtered_x = bank.simulate(noise_free, from_rest=True)
-        instruments = np.hstack([-filtered_x[:, 1:]] + columns[1:])
-        solution = _instrumental_solve(instruments, regressors, target)
-        if solution is None:
-            break
+            bank.simulate(noise_free, from_rest=True, rows=slice(1, n + 1),
+                          out=work[:, x_columns])
+            gram = work.T @ work
+        gram *= signs[:, None] * signs[None, :]
+        solution = _instrumental_solve(gram[np.ix_(instrument_index, regressor_index)],
+                                       gram[instrument_index, 0],
+                                       np.sqrt(np.diag(gram)[regressor_index]))
         if estimate_offset:
             offset += float(solution[-1])
             solution = solution[:-1]
@@ -370,11 +406,11 @@ def _initial_level(y, dt):
     return float(np.mean(y[:count]))
 
 
-def _instrumental_solve(instruments, regressors, target):
-    scale = np.linalg.norm(regressors, axis=0)
-    scale[scale == 0.0] = 1.0
-    normal = (instruments / scale).T @ (regressors / scale)
-    right = (instruments / scale).T @ target
+def _instrumental_solve(normal, right, scale):
+    """theta from the IV normal equations normal @ theta = right, column-scaled by ``scale``."""
+    scale = np.where(scale > 0.0, scale, 1.0)
+    normal = normal / scale[None, :] / scale[:, None]
+    right = right / scale
     if not np.all(np.isfinite(normal)) or not np.all(np.isfinite(right)):
         return None
     try:
@@ -452,6 +488,24 @@ def _simulate_deviation(numerator, denominator, dt, u_deviation):
         return _lti.simulate_tf(numerator, denominator, dt, u_deviation, from_rest=True)
     except (ValueError, np.linalg.LinAlgError):
         return np.full(np.shape(u_deviation), np.nan)
+
+
+def _theta_from_model(model, n, m, u0, estimate_offset):
+    """Parameters [a, b, c] of ``model`` extended to n poles and m zeros by fast poles."""
+    if model.num_poles > n or model.num_zeros > m:
+        raise ValueError(f"initial_model has {model.num_poles} poles and {model.num_zeros} zeros; "
+                         f"expected at most {n} poles and {m} zeros")
+    denominator, numerator = model.denominator, model.numerator
+    fast = 3.0 * max(1.0, float(np.max(np.abs(model.poles)))) if model.num_poles else 1.0
+    for _ in range(n - model.num_poles):
+        denominator = np.polymul(denominator, [1.0, fast])
+        numerator = numerator * fast
+    numerator = np.concatenate([np.zeros(m + 1 - numerator.size), numerator])
+    offset = 0.0
+    if estimate_offset:
+        gain = model.dc_gain if np.isfinite(model.dc_gain) else 0.0
+        offset = float(model.provenance.get("output_offset", 0.0)) + gain * u0
+    return np.concatenate([denominator[1:], numerator, [offset]])
 
 
 def _unpack(theta, n, m, has_offset=True):

@@ -164,11 +164,11 @@ def select_order(timepts, inputs, outputs, *, max_poles: int = 5, min_poles: int
         return not require_stable or (candidate.is_stable and _well_damped(candidate.model,
                                                                            min_damping_ratio))
 
-    def attempt(num_poles, num_zeros, initial_denominator=None):
+    def attempt(num_poles, num_zeros, initial_model=None):
         try:
             model, diagnostics = fit_transfer_function(
                 timepts, inputs, outputs, num_poles, num_zeros,
-                initial_denominator=initial_denominator, **fit_options)
+                initial_model=initial_model, **fit_options)
         except (FitFailedError, InsufficientDataError, np.linalg.LinAlgError) as error:
             return OrderCandidate(num_poles, num_zeros, -np.inf, np.full(num_poles, np.nan),
                                   False, False, error=str(error))
@@ -185,9 +185,7 @@ def select_order(timepts, inputs, outputs, *, max_poles: int = 5, min_poles: int
             if nested:
                 parent = max(nested, key=lambda c: c.fit_percent)
                 if not eligible(candidate) or candidate.fit_percent < parent.fit_percent:
-                    fast_pole = 3.0 * float(np.max(np.abs(parent.model.poles)))
-                    retry = attempt(num_poles, num_zeros,
-                                    np.polymul(parent.model.denominator, [1.0, fast_pole]))
+                    retry = attempt(num_poles, num_zeros, parent.model)
                     if (eligible(retry), retry.fit_percent) > (eligible(candidate),
                                                                 candidate.fit_percent):
                         candidate = retry

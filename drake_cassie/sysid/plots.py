@@ -54,22 +54,33 @@ def plot_measured_vs_predicted(timepts, measured, predicted, path, *, title: str
 
 
 def plot_pole_zero_map(models: Sequence[IdentifiedTransferFunction], path, *,
-                       labels: Sequence[str] | None = None, title: str = "Pole-zero map") -> Path:
-    """Poles (x) and zeros (o) of several models in the s-plane (rad/s)."""
+                       labels: Sequence[str] | None = None, group_size: int = 1,
+                       title: str = "Pole-zero map") -> Path:
+    """Poles and zeros of several models in the s-plane (rad/s).
+
+    With ``group_size`` = g, models come in groups of g that share a colour
+    (e.g. g = 2: each channel's reference and recovered model); within a
+    group the k-th model uses the k-th marker style (x / + for poles, o /
+    square for zeros).
+    """
     labels = list(labels) if labels is not None else [f"{m.output_name}/{m.input_name}" for m in models]
+    pole_markers, zero_markers = ("x", "+", "1", "2"), ("o", "s", "D", "^")
     figure = Figure(figsize=(5.5, 4.0))
     axes = figure.add_subplot()
     for index, (model, label) in enumerate(zip(models, labels)):
-        color = f"C{index % 10}"
-        axes.plot(model.poles.real, model.poles.imag, "x", color=color, ms=8, mew=1.8, label=label)
+        color = f"C{(index // group_size) % 10}"
+        style = index % group_size
+        axes.plot(model.poles.real, model.poles.imag, pole_markers[style % 4], color=color, ms=9,
+                  mew=1.6, label=label)
         if model.zeros.size:
-            axes.plot(model.zeros.real, model.zeros.imag, "o", mfc="none", color=color, ms=8)
+            axes.plot(model.zeros.real, model.zeros.imag, zero_markers[style % 4], mfc="none",
+                      color=color, ms=7 + 2 * style)
     axes.axvline(0.0, color="k", lw=0.8)
     axes.axhline(0.0, color="k", lw=0.5)
     axes.set_xscale("symlog", linthresh=1.0)
     axes.set_xlabel("real (rad/s, symlog)")
     axes.set_ylabel("imaginary (rad/s)")
-    axes.set_title(title + "  (x pole, o zero)")
+    axes.set_title(title)
     axes.legend(fontsize=7, loc="best")
     axes.grid(alpha=0.3)
     return _save(figure, path)
@@ -128,18 +139,19 @@ def plot_decoupling_table(table: DecouplingTable, path, *, before_cutoff: bool =
                           title: str | None = None) -> Path:
     """The decoupling table as an annotated heat map (fit %)."""
     values = table.fit_percent_before_cutoff if before_cutoff else table.fit_percent
-    figure = Figure(figsize=(5.0, 4.2))
+    figure = Figure(figsize=(6.2, 4.6))
     axes = figure.add_subplot()
     image = axes.imshow(values, vmin=0.0, vmax=100.0, cmap="viridis")
-    names = table.channel_names
-    axes.set_xticks(range(len(names)), [f"{n}\nchirp" for n in names], fontsize=7)
-    axes.set_yticks(range(len(names)), names, fontsize=7)
+    names = [n.removesuffix("_desired") for n in table.channel_names]
+    axes.set_xticks(range(len(names)), [f"{n}\nchirp" for n in names], fontsize=8)
+    axes.set_yticks(range(len(names)), names, fontsize=8)
     for i in range(values.shape[0]):
         for j in range(values.shape[1]):
             axes.text(j, i, f"{values[i, j]:.1f}", ha="center", va="center",
-                      color="w" if values[i, j] < 60 else "k", fontsize=8)
+                      color="w" if values[i, j] < 60 else "k", fontsize=9)
     axes.set_xlabel("additional chirp during testing")
     axes.set_ylabel("fitted channel")
-    axes.set_title(title or ("Decoupling (before cutoff)" if before_cutoff else "Decoupling"))
+    axes.set_title(title or ("Decoupling (before cutoff)" if before_cutoff else "Decoupling"),
+                   fontsize=10)
     figure.colorbar(image, ax=axes, label="fit (%)")
     return _save(figure, path)

@@ -1,9 +1,12 @@
-"""Shared helpers for the sysid tests: short synthetic records from known systems."""
+"""Shared helpers for the sysid tests: short synthetic records from known systems.
+
+A uniquely named module (not conftest.py) so ``import`` cannot pick up another
+test folder's helpers.
+"""
 
 import dataclasses
 
 import numpy as np
-import pytest
 
 from drake_cassie.sysid import _lti
 from drake_cassie.sysid.excitation import CompositeSchedule, composite_excitation
@@ -33,8 +36,3 @@ def make_record(numerator, denominator, *, seed=0, sample_rate_hz=200.0, noise_s
     noise += oscillation_amplitude * np.sin(2 * np.pi * oscillation_hz * timepts + rng.uniform(0, 6.28))
     return SyntheticRecord(timepts, inputs, clean + noise, clean)
 
-
-@pytest.fixture
-def record_factory():
-    """make_record as a fixture."""
-    return make_record

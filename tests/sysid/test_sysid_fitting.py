@@ -7,7 +7,7 @@ from drake_cassie.sysid.errors import InsufficientDataError, NonUniformSamplingE
 from drake_cassie.sysid.fitting import fit_transfer_function
 from drake_cassie.sysid.metrics import fit_percent
 
-from conftest import make_record
+from sysid_synthetic import make_record
 
 PAPER_VX = ([0.4694, 6.089, 8.697], [1, 6.432, 11.03, 8.274])
 
@@ -131,3 +131,14 @@ def test_invalid_orders_and_constant_input_are_rejected(small_record):
         fit_transfer_function(t, u, y, 0, 0)
     with pytest.raises(InsufficientDataError, match="constant"):
         fit_transfer_function(t, np.ones_like(u), y, 1, 0)
+
+
+def test_initial_model_of_lower_order_starts_the_fit():
+    """Starting a 2-pole fit from a 1-pole model (plus a fast pole) recovers the 2-pole system."""
+    record = make_record([6.0], [1.0, 5.0, 6.0], seed=9, noise_sigma=0.02)
+    lower, _ = fit_transfer_function(record.timepts, record.inputs, record.outputs, 1, 0)
+    model, _ = fit_transfer_function(record.timepts, record.inputs, record.outputs, 2, 0,
+                                     initial_model=lower)
+    assert max_relative_pole_error(model.poles, [-2.0, -3.0]) < 0.03
+    with pytest.raises(ValueError, match="at most 1 poles"):
+        fit_transfer_function(record.timepts, record.inputs, record.outputs, 1, 0, initial_model=model)

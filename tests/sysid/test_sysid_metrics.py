@@ -11,7 +11,7 @@ from drake_cassie.sysid.metrics import (compare, fit_percent, k_step_ahead_predi
                                         simulate)
 from drake_cassie.sysid.model import IdentifiedTransferFunction, load_paper_cnn_model
 
-from conftest import make_record
+from sysid_synthetic import make_record
 
 
 def tf(numerator, denominator):

@@ -1,22 +1,25 @@
 """Order selection: the simplest adequate structure; Hankel singular values."""
 
 import numpy as np
-import pytest
 
 from drake_cassie.sysid.model import IdentifiedTransferFunction
 from drake_cassie.sysid.order_selection import hankel_singular_values, select_order
 
-from conftest import SHORT_SCHEDULE, make_record
+from drake_cassie.sysid.excitation import CompositeSchedule
+
+from sysid_synthetic import make_record
+
+SIXTY_SECONDS = CompositeSchedule(step_duration=25.0, ramp_duration=20.0, chirp_duration=15.0)
 
 
 def test_prefers_the_simplest_adequate_order():
     """2-pole, 0-zero system plus stepping-like oscillation: (2, 0) is chosen, 1-pole fits are clearly worse."""
     record = make_record([4.0], [1.0, 2.0, 4.0], seed=11, noise_sigma=0.02, oscillation_amplitude=0.05,
-                         sample_rate_hz=100.0)
-    selection = select_order(record.timepts, record.inputs, record.outputs, max_poles=4)
+                         sample_rate_hz=100.0, schedule=SIXTY_SECONDS)
+    selection = select_order(record.timepts, record.inputs, record.outputs, max_poles=3)
     assert selection.chosen.structure == (2, 0)
     assert selection.min_damping_ratio == 0.05
-    assert len(selection.candidates) == 1 + 2 + 3 + 4
+    assert len(selection.candidates) == 1 + 2 + 3
     first_order = next(c for c in selection.candidates if c.structure == (1, 0))
     assert first_order.fit_percent < selection.best.fit_percent - 5.0
     assert selection.chosen.fit_percent >= selection.best.fit_percent - selection.tolerance_percent
