@@ -78,7 +78,7 @@ class NavigationConfig:
     mpc: MpcDcbfConfig = field(default_factory=MpcDcbfConfig)
     kalman: KalmanFilterConfig = field(default_factory=KalmanFilterConfig)
     global_planner: GlobalPlannerConfig = field(
-        default_factory=lambda: GlobalPlannerConfig(clearance=0.25))
+        default_factory=lambda: GlobalPlannerConfig(clearance=0.2))
     command_cutoff_frequency_hz: float = PAPER_COMMAND_CUTOFF_FREQUENCY_HZ
     measurement_noise_std: list[float] | None = field(
         default_factory=lambda: [0.02, 0.02, 0.005, 0.02])

@@ -31,11 +31,13 @@ Two formulations share the layout, bounds, costs and the arch rows:
 * ``"clarabel"`` / ``"osqp"``: one convex QP per control step. Kinematics
   and barriers are linearised about a reference trajectory (the previous
   plan's inputs, shifted by one step and rolled out from the current
-  state) inside a trust region |p_k - p_ref_k|_inf <= r. Because d_i is a
-  quadratic with Hessian 2 I, its linearisation L_i is a lower bound, and
-  within the trust region d_i(p_k) <= U_{i,k} = (|p_ref_k - o_i| + sqrt(2) r)^2
-  - R^2. The QP row L_i(p_{k+1}) >= alpha omega_{k,i} U_{i,k} therefore
-  implies the exact DCBF inequality on the returned plan's positions.
+  state) inside trust regions |p_k - p_ref_k|_inf <= r and
+  |omega_k - omega_ref_k| <= r_omega. Because d_i is a quadratic with
+  Hessian 2 I, its linearisation is a lower bound on the left-hand side,
+  and the bilinear right-hand side omega d_i(p_k) is bounded above by a
+  linear function plus the constants 2 r^2 and r_omega |grad d_i|_1 r (see
+  ``_dcbf_rows``), so every QP row implies the exact DCBF inequality on the
+  returned plan's positions.
 * ``"snopt"`` / ``"ipopt"``: the nonlinear program with exact (symbolic)
   kinematics and DCBF, warm-started from the same reference.
 
@@ -102,6 +104,7 @@ class MpcDcbfConfig:
         arch_approach_distance: distance from a footprint within which the
             height limit starts to apply (m).
         snopt_major_iterations: SNOPT major iteration limit.
+        clarabel_tolerance: Clarabel gap / feasibility tolerances.
     """
 
     horizon_steps: int = 20
@@ -121,12 +124,13 @@ class MpcDcbfConfig:
     input_upper: list[float] = field(default_factory=lambda: [1.0, 0.5, 1.0, 0.8])
     output_lower: list[float] = field(default_factory=lambda: [-0.5, -0.5, 0.6, -1.2])
     output_upper: list[float] = field(default_factory=lambda: [1.2, 0.5, 1.05, 1.2])
-    trust_region: float = 0.2
+    trust_region: float = 0.1
     yaw_trust_region: float = 0.5
-    omega_trust_region: float = 0.2
+    omega_trust_region: float = 0.1
     arch_height_margin: float = 0.03
     arch_approach_distance: float = 0.5
     snopt_major_iterations: int = 100
+    clarabel_tolerance: float = 1e-6
 
     def validate(self) -> None:
         """Raise MpcConfigError naming the first invalid value."""
@@ -497,6 +501,13 @@ class MpcDcbfPlanner:
             self._options.SetOption(sid, "Superbasics limit", nv)
             self._options.SetOption(sid, "Major optimality tolerance", 1e-4)
             self._options.SetOption(sid, "Major feasibility tolerance", 1e-6)
+        elif cfg.solver == "clarabel":
+            # Measured on the paper scenario: 1e-6 tolerances and no iterative
+            # refinement cut the median call from 8.2 to 6.0 ms with the same plans.
+            sid = ClarabelSolver().solver_id()
+            for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "tol_ktratio"):
+                self._options.SetOption(sid, name, cfg.clarabel_tolerance)
+            self._options.SetOption(sid, "iterative_refinement_enable", False)
         elif cfg.solver == "osqp":
             sid = OsqpSolver().solver_id()
             self._options.SetOption(sid, "eps_abs", 1e-5)

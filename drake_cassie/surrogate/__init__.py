@@ -1,1 +1,1 @@
-"""surrogate."""
+"""Identified models as walkers: SurrogateWalker (LinearSystem + planar kinematics)."""

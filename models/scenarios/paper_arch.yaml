@@ -2,8 +2,10 @@
 # two obstacles with a height-constrained arch between them on the way to the
 # goal; the robot must crouch to walk under the arch. The paper gives no
 # coordinates, so this layout is ours: the straight line start -> goal does
-# not pass through the gap (the robot has to turn into it and back out), and
-# walking around the pillars is ~0.7 m longer than going under the arch.
+# not pass through the gap, so the robot turns into it, crouches under the
+# arch, and turns out of it close past the right pillar towards the goal. The
+# workspace is a hallway (the global planner's bounds) too narrow to walk
+# round the pillars below, and going round above is ~3 m longer.
 # Units: m, rad; positions [x, y] in the world frame.
 name: paper_arch
 description: >-
@@ -13,25 +15,25 @@ description: >-
 robot_radius: 0.3          # m, cylinder over-approximating Cassie's legs
 nominal_walking_height: 0.98  # m, the paper's nominal height
 workspace:
-  lower: [-2.0, -4.0]
-  upper: [12.0, 5.0]
+  lower: [-2.0, -1.8]
+  upper: [12.0, 4.0]
 start:
   position: [0.0, 0.0]
   yaw: 0.0
 goal:
-  position: [10.0, 0.0]
+  position: [10.0, -1.2]
   tolerance: 0.25
 obstacles:
   - name: left_pillar
-    center: [5.0, 2.4]
+    center: [5.0, 2.2]
     radius: 0.8
   - name: right_pillar
-    center: [5.0, -0.8]
+    center: [5.0, -0.6]
     radius: 0.8
 arches:
   - name: arch
     center: [5.0, 0.8]
     length: 1.6            # along the walking direction (+x)
-    width: 1.6             # spans the gap between the pillar surfaces
+    width: 1.2             # spans the 1.2 m gap between the pillar surfaces
     yaw: 0.0
     max_walking_height: 0.80
