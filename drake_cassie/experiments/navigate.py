@@ -239,7 +239,7 @@ def plot_runs(scenario, summaries, logs_list, filename: Path, safety_buffer: flo
 
 def write_diagram_pictures(scenario, model, directory: Path) -> list[Path]:
     """diagrams/navigation.dot (+ .svg if graphviz ``dot`` is installed), two depths."""
-    diagram = MakeNavigationDiagram(scenario, model, NavigationConfig(),
+    diagram = MakeNavigationDiagram(scenario, model, NavigationConfig(log_signals=False),
                                     generator=np.random.default_rng(0))
     written = []
     directory.mkdir(parents=True, exist_ok=True)

@@ -72,6 +72,7 @@ class NavigationConfig:
             m, rad/s), or None for none.
         measurement_period: sensor noise resampling period (s).
         log_period: logging period of the exported signals (s).
+        log_signals: add a VectorLogSink "<port>_logger" per exported signal.
         record_plans: keep every plan in the planner records (for plots).
     """
 
@@ -84,6 +85,7 @@ class NavigationConfig:
         default_factory=lambda: [0.02, 0.02, 0.005, 0.02])
     measurement_period: float = 0.01
     log_period: float = 0.01
+    log_signals: bool = True
     record_plans: bool = False
 
     @property
@@ -202,8 +204,9 @@ def MakeNavigationDiagram(scenario: Scenario, model: IdentifiedMimoModel,
         sources["true_outputs"] = walker.GetOutputPort("true_outputs")
     for name, port in sources.items():
         builder.ExportOutput(port, name)
-        logger = LogVectorOutput(port, builder, config.log_period)
-        logger.set_name(f"{name}_logger")
+        if config.log_signals:
+            logger = LogVectorOutput(port, builder, config.log_period)
+            logger.set_name(f"{name}_logger")
     diagram = builder.Build()
     diagram.set_name("navigation")
     return diagram
