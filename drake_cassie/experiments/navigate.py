@@ -22,7 +22,7 @@ Example (one core, as the timing target is stated):
 
 import argparse
 import json
-import math
+import os
 import shutil
 import subprocess
 import sys
@@ -72,6 +72,9 @@ def run_summary(run, pose, command, solver, seed, run_index) -> dict:
         "mpc_ms_median": float(np.median(wall_ms)), "mpc_ms_p95": float(np.percentile(wall_ms, 95)),
         "mpc_ms_max": float(wall_ms.max()),
         "solver_ms_median": float(np.median(run.solver_times) * 1e3),
+        "cpu_ms_median": float(np.median(run.cpu_times) * 1e3),
+        "cpu_ms_p95": float(np.percentile(run.cpu_times, 95) * 1e3),
+        "cpu_ms_max": float(run.cpu_times.max() * 1e3),
         "num_fallbacks": run.num_fallbacks, "fallback_reasons": run.fallback_reasons,
         "simulation_wall_time": run.simulation_wall_time,
         "package_version": __version__,
@@ -101,6 +104,7 @@ def run_or_load(scenario, model, solver, seed, run_index, results_dir: Path, max
     summary = run_summary(run, pose, command, solver, seed, run_index)
     summary.update(max_time=max_time, safety_buffer=safety_buffer,
                    wall_times_ms=(run.wall_times * 1e3).round(4).tolist(),
+                   cpu_times_ms=(run.cpu_times * 1e3).round(4).tolist(),
                    global_path=run.global_path.waypoints.tolist())
     logs = {key: run.logs[key] for key in LOGGED_FOR_PLOT if key in run.logs}
     logs["wall_times_ms"] = run.wall_times * 1e3
@@ -114,8 +118,9 @@ def run_or_load(scenario, model, solver, seed, run_index, results_dir: Path, max
 def format_table(summaries) -> str:
     header = ("| run | start x, y (m), yaw (rad) | reached goal | completion time (s) "
               "| min obstacle clearance (m) | min arch clearance under it (m) "
-              "| MPC call ms median / p95 / max | fallbacks |")
-    lines = [header, "|" + "---|" * 8]
+              "| MPC call wall ms median / p95 / max | MPC call CPU ms median / p95 / max "
+              "| fallbacks |")
+    lines = [header, "|" + "---|" * 9]
     for s in summaries:
         x, y, yaw = s["start_pose"]
         completion = f"{s['completion_time']:.2f}" if s["completion_time"] is not None else "-"
@@ -125,7 +130,9 @@ def format_table(summaries) -> str:
             f"{'yes' if s['reached_goal'] else 'no'} | {completion} | "
             f"{s['min_obstacle_clearance']:.3f} | {arch} | "
             f"{s['mpc_ms_median']:.1f} / {s['mpc_ms_p95']:.1f} / {s['mpc_ms_max']:.1f} | "
+            f"{s['cpu_ms_median']:.1f} / {s['cpu_ms_p95']:.1f} / {s['cpu_ms_max']:.1f} | "
             f"{s['num_fallbacks']} |")
+    all_cpu = np.concatenate([np.asarray(s["cpu_times_ms"]) for s in summaries])
     all_ms = np.concatenate([np.asarray(s["wall_times_ms"]) for s in summaries])
     reached = sum(s["reached_goal"] for s in summaries)
     completions = [s["completion_time"] for s in summaries if s["completion_time"] is not None]
@@ -136,14 +143,17 @@ def format_table(summaries) -> str:
         f"{min(s['min_obstacle_clearance'] for s in summaries):.3f} | "
         f"{(min(arches) if arches else float('nan')):.3f} | "
         f"{np.median(all_ms):.1f} / {np.percentile(all_ms, 95):.1f} / {all_ms.max():.1f} "
-        f"({all_ms.size} calls) | {sum(s['num_fallbacks'] for s in summaries)} |")
+        f"({all_ms.size} calls) | "
+        f"{np.median(all_cpu):.1f} / {np.percentile(all_cpu, 95):.1f} / {all_cpu.max():.1f} | "
+        f"{sum(s['num_fallbacks'] for s in summaries)} |")
     return "\n".join(lines)
 
 
 def format_solver_table(rows) -> str:
     lines = ["| solver | formulation | reached goal | completion time (s) | min obstacle clearance (m) "
-             "| MPC call ms median / p95 / max | solver-only ms median | fallbacks |",
-             "|" + "---|" * 8]
+             "| MPC call wall ms median / p95 / max | MPC call CPU ms median / max "
+             "| solver-only wall ms median | fallbacks |",
+             "|" + "---|" * 9]
     for s in rows:
         formulation = "convex QP per step" if s["solver"] in ("clarabel", "osqp") else \
             "nonlinear, warm-started"
@@ -153,7 +163,8 @@ def format_solver_table(rows) -> str:
             f"| {s['solver']} | {formulation} | {'yes' if s['reached_goal'] else 'no'} | "
             f"{completion} | {s['min_obstacle_clearance']:.3f} | "
             f"{s['mpc_ms_median']:.1f} / {s['mpc_ms_p95']:.1f} / {s['mpc_ms_max']:.1f} "
-            f"({s['mpc_calls']} calls) | {s['solver_ms_median']:.1f} | {s['num_fallbacks']} |")
+            f"({s['mpc_calls']} calls) | {s['cpu_ms_median']:.1f} / {s['cpu_ms_max']:.1f} | "
+            f"{s['solver_ms_median']:.1f} | {s['num_fallbacks']} |")
     return "\n".join(lines)
 
 
@@ -297,11 +308,24 @@ def main(argv=None):
     print()
     print(format_table(summaries))
     all_ms = np.concatenate([np.asarray(s["wall_times_ms"]) for s in summaries])
-    median_ok = np.median(all_ms) <= TARGET_MEDIAN_MS
-    max_ok = all_ms.max() <= TARGET_MAX_MS
+    all_cpu = np.concatenate([np.asarray(s["cpu_times_ms"]) for s in summaries])
+
+    def verdict(values):
+        median_ok = np.median(values) <= TARGET_MEDIAN_MS
+        max_ok = values.max() <= TARGET_MAX_MS
+        return (f"median {np.median(values):.1f} ms {'met' if median_ok else 'NOT met'}, "
+                f"max {values.max():.1f} ms {'met' if max_ok else 'NOT met'}")
+
     print(f"\nMPC call time target (median <= {TARGET_MEDIAN_MS:.0f} ms, max <= "
-          f"{TARGET_MAX_MS:.0f} ms): median {'met' if median_ok else 'NOT met'}, max "
-          f"{'met' if max_ok else 'NOT met'}; the paper reports 100-200 ms per 2 s plan.")
+          f"{TARGET_MAX_MS:.0f} ms; the paper: 100-200 ms per 2 s plan):")
+    print(f"  wall time: {verdict(all_ms)}")
+    print(f"  CPU time:  {verdict(all_cpu)}")
+    try:
+        with open("/proc/loadavg") as loadavg:
+            print(f"  (1-min load average at the end: {loadavg.read().split()[0]} on "
+                  f"{os.cpu_count()} cores; wall time grows when other processes share the core)")
+    except OSError:
+        pass
     safe = all(s["min_obstacle_clearance"] > 0.0 for s in summaries)
     print(f"min robot-obstacle clearance > 0 in every run: {'yes' if safe else 'NO'}")
     fallback_reasons = {}

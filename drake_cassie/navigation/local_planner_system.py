@@ -59,6 +59,8 @@ class PlannerRecord:
         time: simulation time (s).
         wall_time: duration of the whole update: reference, program
             assembly and solve (s).
+        cpu_time: CPU time of the process over the same update (s); unlike
+            wall_time it does not grow when other processes share the core.
         solver_time: duration of the solver alone (s).
         success: the MPC returned a plan.
         status: solver status or exception text.
@@ -70,6 +72,7 @@ class PlannerRecord:
 
     time: float
     wall_time: float
+    cpu_time: float
     solver_time: float
     success: bool
     status: str
@@ -158,7 +161,7 @@ class LocalPlannerSystem(LeafSystem):
         memory: PlannerMemory = context.get_abstract_state(self._memory_index).get_value()
         previous_command = context.get_discrete_state(self._command_state_index).get_value()
         planner, config = self._planner, self._planner.config
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         solution = None
         try:
             if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(estimate))
@@ -172,6 +175,7 @@ class LocalPlannerSystem(LeafSystem):
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as error:
             status = f"exception: {error}"
         wall_time = time.perf_counter() - start
+        cpu_time = time.process_time() - cpu_start
 
         if solution is not None and solution.success:
             new_memory = PlannerMemory(plan=solution.plan, consecutive_fallbacks=0)
@@ -189,7 +193,7 @@ class LocalPlannerSystem(LeafSystem):
 
         self.records.append(PlannerRecord(
             time=context.get_time(),
-            wall_time=wall_time,
+            wall_time=wall_time, cpu_time=cpu_time,
             solver_time=solution.solver_time if solution is not None else 0.0,
             success=fallback is None, status=status, fallback=fallback, command=command,
             plan_positions=(solution.plan.positions.copy()

@@ -50,7 +50,6 @@ height that was not constrained).
 """
 
 import dataclasses
-import math
 import time
 from dataclasses import field
 

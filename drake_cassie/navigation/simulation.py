@@ -41,6 +41,7 @@ class NavigationRun:
             cylinder overlaps an arch footprint (None if never under one).
         time_under_arch: total time spent under arches.
         wall_times: (num_updates,) duration of each planner update.
+        cpu_times: (num_updates,) process CPU time of each planner update.
         solver_times: (num_updates,) duration of the solver alone.
         num_fallbacks: planner updates that fell back.
         fallback_reasons: count of each "fallback: status" string.
@@ -57,6 +58,7 @@ class NavigationRun:
     min_arch_clearance: float | None
     time_under_arch: float
     wall_times: np.ndarray
+    cpu_times: np.ndarray
     solver_times: np.ndarray
     num_fallbacks: int
     fallback_reasons: dict
@@ -146,6 +148,7 @@ def simulate_navigation(scenario: Scenario, model: IdentifiedMimoModel,
         min_arch_clearance=min(arch_clearances) if arch_clearances else None,
         time_under_arch=time_under_arch,
         wall_times=np.array([r.wall_time for r in records]),
+        cpu_times=np.array([r.cpu_time for r in records]),
         solver_times=np.array([r.solver_time for r in records]),
         num_fallbacks=sum(1 for r in records if r.fallback is not None),
         fallback_reasons=dict(fallback_reasons),
