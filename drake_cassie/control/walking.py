@@ -50,6 +50,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_cassie import names
 from drake_cassie.robot import cassie_description as facts
 from drake_cassie.control.leg_kinematics import IK_JOINTS, LegInverseKinematics, wrap_angle
+from drake_cassie.robot.cassie_plant import CassieConfig, JointPdGains
 from drake_cassie.robot.fixed_point import SolveStandingFixedPoint, sole_center
 
 GRAVITY = 9.81  # m/s^2
@@ -58,6 +59,27 @@ GRAVITY = 9.81  # m/s^2
 COMMAND_BOX = np.array([[-0.5, 1.0], [-0.3, 0.3], [0.80, 1.00], [-0.6, 0.6]])
 
 _log = logging.getLogger(__name__)
+
+
+def walking_pd_gains() -> dict[str, JointPdGains]:
+    """Joint PD gains the walking controller (and the learned policy) act through.
+
+    From a walking prototype at a 33 Hz position-target interface (reference
+    notes): 2x stiffer gains fell within seconds, softer RL-style gains
+    could not hold the stance. Standing uses the plant's stiffer defaults.
+    """
+    return {
+        "hip_roll": JointPdGains(500.0, 20.0),
+        "hip_yaw": JointPdGains(500.0, 20.0),
+        "hip_pitch": JointPdGains(440.0, 16.0),
+        "knee": JointPdGains(480.0, 19.2),
+        "foot": JointPdGains(250.0, 10.0),
+    }
+
+
+def walking_cassie_config(**overrides) -> CassieConfig:
+    """The plant configuration for walking: the walking PD gains."""
+    return CassieConfig(pd_gains=walking_pd_gains(), **overrides)
 
 
 @dataclasses.dataclass
@@ -71,10 +93,12 @@ class WalkingControllerConfig:
     centre_line_guard: float = 0.05
     max_step: float = 0.5
     swing_apex: float = 0.10
-    sagittal_feedback_scale: float = 0.7
+    sagittal_feedback_scale: float = 0.8
     stance_lookahead: float = 0.03  # s
+    swing_lookahead: float = 0.015  # s, swing target evaluated this far ahead
     momentum_from_com_velocity: bool = False
-    sagittal_speed_gain: float = 1.5  # L_des = m H (gain * vx_d + speed integral)
+    stance_damping_compensation: float = 0.0
+    sagittal_speed_gain: float = 1.0  # L_des = m H (gain * vx_d + speed integral)
     # Slew-rate limits on the command the gait tracks: vx, vy (m/s^2),
     # z (m/s), yaw rate (rad/s^2).
     command_slew_limits: tuple[float, float, float, float] = (1.0, 0.6, 0.3, 1.5)
@@ -86,6 +110,7 @@ class WalkingControllerConfig:
     heading_correction_gain: float = 0.3
     heading_correction_limit: float = 0.1  # rad
     yaw_rate_damping: float = 0.1  # rad of pelvis-yaw target per rad/s of yaw rate
+    heading_error_limit: float = 0.25  # rad, desired heading kept this close to the pelvis
     swing_yaw_limit: float = 0.3  # rad, sole heading target relative to pelvis
     fixed_point_heights: tuple[float, ...] = (0.80, 0.85, 0.90, 0.95, 1.00)
     launch_time: float = 0.4  # s of double support before the first step
@@ -112,8 +137,14 @@ class WalkingController(LeafSystem):
         self._spring_q = [[plant.GetJointByName(names.leg_name(s, j)).position_start()
                            for j in ("shin", "heel_spring")] for s in names.SIDES]
         self._motor_of_ik = [IK_JOINTS.index(j) for j in names.LEG_MOTOR_JOINTS]
+        self._foot_motor_index = [names.MOTOR_JOINTS.index(names.leg_name(s, "foot"))
+                                  for s in names.SIDES]
         self._kp = np.array([plant.GetJointActuatorByName(a).get_controller_gains().p
                              for a in names.ACTUATORS])
+        self._kd_over_kp = np.array([plant.GetJointActuatorByName(a).get_controller_gains().d
+                                     for a in names.ACTUATORS]) / self._kp
+        self._motor_v = np.array([plant.GetJointByName(j).velocity_start()
+                                  for j in names.MOTOR_JOINTS])
 
         fps = [SolveStandingFixedPoint(plant, h) for h in cfg.fixed_point_heights]
         self._fp_heights = np.asarray(cfg.fixed_point_heights)
@@ -179,8 +210,12 @@ class WalkingController(LeafSystem):
             for side in range(2):
                 memory[10 + 6 * side:16 + 6 * side] = q[self._ik[side].position_indices]
         # Desired heading integrates the yaw-rate command.
-        memory[8] = wrap_angle(memory[8] + yaw_rate_d * cfg.policy_period)
-        psi_d = memory[8]
+        # It is held within heading_error_limit of the pelvis heading, so a
+        # robot that turns slower than commanded does not wind up an error.
+        psi_d = wrap_angle(memory[8] + yaw_rate_d * cfg.policy_period)
+        psi_d = wrap_angle(yaw + np.clip(wrap_angle(psi_d - yaw), -cfg.heading_error_limit,
+                                         cfg.heading_error_limit))
+        memory[8] = psi_d
         com = plant.CalcCenterOfMassPositionInWorld(ctx)
         com_v = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
         soles = [plant.EvalBodyPoseInWorld(ctx, f).multiply(self._sole_center) for f in self._feet]
@@ -301,15 +336,22 @@ class WalkingController(LeafSystem):
             if phase < cfg.footstep_freeze:
                 memory[5:7] = footstep_W
             # Swing trajectory, evaluated half a period ahead.
-            phase = min(1.0, (tau + 0.5 * cfg.policy_period) / cfg.single_support)
+            phase = min(1.0, (tau + cfg.swing_lookahead) / cfg.single_support)
             blend = phase * phase * (3.0 - 2.0 * phase)
             lift_off, footstep = memory[2:5], memory[5:8]
             ground_z = facts.FOOT_SOLE_RADIUS  # sole centre height on the ground
             target = np.empty(3)
             target[:2] = (1 - blend) * lift_off[:2] + blend * footstep[:2]
             z_end = ground_z - cfg.swing_end_depth
-            target[2] = ((1 - phase) * lift_off[2] + phase * z_end
-                         + 4.0 * cfg.swing_apex * phase * (1.0 - phase))
+            # Two smooth segments with zero vertical velocity at lift-off,
+            # apex and touchdown (a soft landing loses less speed).
+            z_apex = max(lift_off[2], ground_z) + cfg.swing_apex
+            if phase < 0.5:
+                r = 2.0 * phase
+                target[2] = lift_off[2] + (z_apex - lift_off[2]) * r * r * (3.0 - 2.0 * r)
+            else:
+                r = 2.0 * phase - 1.0
+                target[2] = z_apex + (z_end - z_apex) * r * r * (3.0 - 2.0 * r)
             yaw_swing = yaw + np.clip(wrap_angle(psi_d - yaw), -cfg.swing_yaw_limit,
                                       cfg.swing_yaw_limit)
             ik = self._ik[swing]
@@ -318,8 +360,23 @@ class WalkingController(LeafSystem):
 
         memory[10:16], memory[16:22] = angles
         targets = np.concatenate([angles[0][self._motor_of_ik], angles[1][self._motor_of_ik]])
+        if cfg.stance_damping_compensation > 0:
+            # The PD's desired velocity is zero, so its damping brakes the
+            # stance leg's sagittal joints; lead their targets by a share
+            # of kd/kp times the measured joint velocity.
+            v = x[plant.num_positions():]
+            for side in legs_on_ground:
+                for part in ("hip_pitch", "knee"):
+                    i = names.MOTOR_JOINTS.index(names.leg_name(names.SIDES[side], part))
+                    targets[i] += cfg.stance_damping_compensation * self._kd_over_kp[i] * v[self._motor_v[i]]
 
-        targets += (share.repeat(5) * self._stance_torques(z_d)) / self._kp
+        # No feed-forward on the foot motors: the level-sole servo then keeps
+        # the centre of pressure near the sole centre, the ALIP pivot (the
+        # standing fixed point's toe torque put it on the toe, braking
+        # every step).
+        feedforward = share.repeat(5) * self._stance_torques(z_d)
+        feedforward[self._foot_motor_index] = 0.0
+        targets += feedforward / self._kp
         discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
         discrete_state.get_mutable_vector(self._targets).SetFromVector(targets)
 

@@ -1,0 +1,150 @@
+"""Evaluate a walking actor (the expert, or a learned policy): falls and tracking.
+
+    python -m drake_cassie.experiments.evaluate_walking [--actor expert]
+        [--episodes 20] [--duration 30] [--seed 0] [--workers 2]
+        [--results results/evaluate_walking]
+
+Each episode holds random piecewise-constant commands drawn uniformly from
+the command box (vx [-0.5, 1.0] m/s, vy [-0.3, 0.3] m/s, z [0.80, 1.00] m,
+yaw rate [-0.6, 0.6] rad/s), each for 2-5 s, and starts from the standing
+fixed point. Reported: falls; steady-state tracking RMSE per channel,
+computed from 1 s averages of the measured outputs after 1 s of settling
+following each command change (stepping oscillation averaged out), versus
+the command. Each episode is saved as it finishes (``.npz`` + ``.json``); a
+rerun skips finished episodes. Targets: 0 falls, RMSE vx <= 0.10 m/s,
+vy <= 0.08 m/s, z <= 0.02 m, yaw rate <= 0.10 rad/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as futures
+import dataclasses
+import multiprocessing
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from drake_cassie import names
+from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
+
+COMMAND_BOX = np.array([[-0.5, 1.0], [-0.3, 0.3], [0.80, 1.00], [-0.6, 0.6]])
+HOLD_RANGE = (2.0, 5.0)  # s
+RMSE_TARGETS = np.array([0.10, 0.08, 0.02, 0.10])
+
+
+def random_command_schedule(rng: np.random.Generator, duration: float,
+                            box: np.ndarray = COMMAND_BOX, hold=HOLD_RANGE):
+    """Change times (s, starting at 0, ending at ``duration``) and commands (K x 4)."""
+    times, commands = [0.0], []
+    while True:
+        commands.append(rng.uniform(box[:, 0], box[:, 1]))
+        t = times[-1] + rng.uniform(*hold)
+        if t >= duration:
+            break
+        times.append(t)
+    times.append(duration)
+    commands.append(commands[-1])
+    return np.array(times), np.array(commands)
+
+
+def settled_window_errors(run: WalkingRun, change_times, settle: float = 1.0,
+                          window: float = 1.0) -> np.ndarray:
+    """(M x 4) errors of 1 s output averages vs command, after ``settle`` s per segment."""
+    errors = []
+    end = run.time[-1] if len(run.time) else 0.0
+    if run.fell_at is not None:
+        end = min(end, run.fell_at)
+    bounds = list(change_times)
+    for t0, t1 in zip(bounds[:-1], bounds[1:]):
+        start = t0 + settle
+        while start + window <= min(t1, end) + 1e-9:
+            mask = (run.time > start) & (run.time <= start + window)
+            if mask.any():
+                errors.append(run.measured_outputs[mask].mean(axis=0)
+                              - run.command[mask].mean(axis=0))
+            start += window
+    return np.array(errors).reshape(-1, 4)
+
+
+@dataclasses.dataclass
+class EpisodeResult:
+    index: int
+    fell_at: float | None
+    fall_reason: str | None
+    errors: np.ndarray
+    real_time_factor: float
+
+
+def _episode(args) -> EpisodeResult:
+    actor, index, seed, duration, results_dir = args
+    stem = Path(results_dir) / f"episode_{index:03d}"
+    rng = np.random.default_rng([seed, index])
+    times, commands = random_command_schedule(rng, duration)
+    if stem.with_name(stem.name + ".json").exists():
+        run = WalkingRun.load(stem)
+    else:
+        run = run_walking(actor, times, commands)
+        run.save(stem)
+    return EpisodeResult(index, run.fell_at, run.fall_reason,
+                         settled_window_errors(run, times), run.real_time_factor)
+
+
+def evaluate(actor: str, episodes: int, duration: float, seed: int, workers: int,
+             results_dir: Path) -> list[EpisodeResult]:
+    jobs = [(actor, i, seed, duration, str(results_dir)) for i in range(episodes)]
+    results_dir.mkdir(parents=True, exist_ok=True)
+    if workers <= 1:
+        return [_episode(j) for j in jobs]
+    context = multiprocessing.get_context("spawn")
+    with futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+        return list(pool.map(_episode, jobs))
+
+
+def summarize(results: list[EpisodeResult]) -> dict:
+    errors = np.concatenate([r.errors for r in results]) if results else np.zeros((0, 4))
+    rmse = np.sqrt(np.mean(errors ** 2, axis=0)) if len(errors) else np.full(4, np.nan)
+    return {
+        "episodes": len(results),
+        "falls": sum(r.fell_at is not None for r in results),
+        "fall_times": [r.fell_at for r in results if r.fell_at is not None],
+        "windows": len(errors),
+        "rmse": rmse,
+        "real_time_factor": float(np.mean([r.real_time_factor for r in results])),
+    }
+
+
+def print_summary(actor: str, summary: dict) -> None:
+    rmse = summary["rmse"]
+    print(f"actor: {actor}")
+    print(f"episodes {summary['episodes']}, falls {summary['falls']} "
+          f"{summary['fall_times'] if summary['falls'] else ''}")
+    print(f"{'channel':>10} {'RMSE':>8} {'target':>8} {'met':>5}")
+    for name, unit, value, target in zip(names.OUTPUT_CHANNELS, names.OUTPUT_UNITS, rmse,
+                                         RMSE_TARGETS):
+        print(f"{name:>10} {value:8.4f} {target:8.3f} {str(bool(value <= target)):>5}  {unit}")
+    print(f"1-s windows: {summary['windows']}, mean real-time factor "
+          f"{summary['real_time_factor']:.2f}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--actor", default="expert")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--duration", type=float, default=30.0)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--results", type=Path, default=Path("results/evaluate_walking"))
+    args = parser.parse_args(argv)
+    results_dir = args.results / args.actor.replace(":", "_").replace("/", "_")[:80]
+    results = evaluate(args.actor, args.episodes, args.duration, args.seed, args.workers,
+                       results_dir)
+    summary = summarize(results)
+    print_summary(args.actor, summary)
+    return 0 if summary["falls"] == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

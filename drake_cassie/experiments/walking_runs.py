@@ -1,0 +1,183 @@
+"""Simulated walking runs: Cassie under an actor, driven by a command schedule.
+
+The building block of every walking study (evaluation, excitation for
+identification, pushes): ``run_walking(actor_spec, times, commands, ...)``
+simulates the closed loop from the standing fixed point, logs the
+command and the measured outputs at ``log_period``, stops at a fall
+(``FallMonitor``) and returns a :class:`WalkingRun` that keeps what was
+simulated before the fall.
+
+Actor specs (strings, so runs can go to worker processes):
+  ``expert``             the model-based WalkingController, default config;
+  ``expert:{json}``      with WalkingControllerConfig overrides, e.g.
+                         ``expert:{"sagittal_feedback_scale": 0.6}``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from typing import Callable
+
+import numpy as np
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_cassie import names
+from drake_cassie.diagrams import AddActuatedCassie
+from drake_cassie.robot.cassie_plant import CassieConfig
+from drake_cassie.robot.fall_detection import FallMonitor
+from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
+
+
+@dataclasses.dataclass
+class WalkingRun:
+    """Logged run: time (s), command (N x 4), measured outputs (N x 4), pose (N x 3)."""
+
+    actor: str
+    time: np.ndarray
+    command: np.ndarray
+    measured_outputs: np.ndarray
+    pose_world: np.ndarray
+    duration: float
+    fell_at: float | None
+    fall_reason: str | None
+    wall_time: float
+
+    @property
+    def real_time_factor(self) -> float:
+        simulated = self.time[-1] if len(self.time) else 0.0
+        return float(simulated / self.wall_time) if self.wall_time > 0 else float("nan")
+
+    def save(self, stem) -> None:
+        """``stem``.npz (arrays) and ``stem``.json (summary), written atomically."""
+        from pathlib import Path
+        stem = Path(stem)
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        tmp = stem.with_name(stem.name + ".tmp.npz")
+        np.savez(tmp, time=self.time, command=self.command,
+                 measured_outputs=self.measured_outputs, pose_world=self.pose_world)
+        tmp.replace(stem.with_name(stem.name + ".npz"))
+        summary = {k: getattr(self, k) for k in ("actor", "duration", "fell_at",
+                                                 "fall_reason", "wall_time")}
+        summary["real_time_factor"] = self.real_time_factor
+        stem.with_name(stem.name + ".json").write_text(json.dumps(summary, indent=2))
+
+    @classmethod
+    def load(cls, stem) -> "WalkingRun":
+        from pathlib import Path
+        stem = Path(stem)
+        arrays = np.load(stem.with_name(stem.name + ".npz"))
+        summary = json.loads(stem.with_name(stem.name + ".json").read_text())
+        summary.pop("real_time_factor", None)
+        return cls(time=arrays["time"], command=arrays["command"],
+                   measured_outputs=arrays["measured_outputs"],
+                   pose_world=arrays["pose_world"], **summary)
+
+
+def make_actor_factory(spec: str) -> tuple[Callable, CassieConfig]:
+    """Actor factory ``make_actor(plant)`` and the plant config it acts through."""
+    kind, _, arguments = spec.partition(":")
+    if kind == "expert":
+        from drake_cassie.control.walking import (WalkingController, WalkingControllerConfig,
+                                                  walking_cassie_config)
+        overrides = json.loads(arguments) if arguments else {}
+        config = WalkingControllerConfig(**overrides)
+        return (lambda plant: WalkingController(plant, config)), walking_cassie_config()
+    if kind == "policy":
+        from drake_cassie.policy import load_policy_actor  # provided by the policy package
+        return load_policy_actor(arguments)
+    raise ValueError(f"Unknown actor spec '{spec}'. Valid kinds are: ['expert', "
+                     f"'expert:{{json overrides}}', 'policy:<checkpoint>']")
+
+
+class PelvisPush(LeafSystem):
+    """A horizontal force (N, world frame) on the pelvis during [start, start + duration)."""
+
+    def __init__(self, plant, force_W, start: float, duration: float):
+        super().__init__()
+        self._body = plant.GetBodyByName(names.PELVIS_BODY).index()
+        self._force = np.asarray(force_W, dtype=float)
+        self._start, self._end = start, start + duration
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc)
+
+    def _calc(self, context, output):
+        force = ExternallyAppliedSpatialForce()
+        force.body_index = self._body
+        on = self._start <= context.get_time() < self._end
+        force.F_Bq_W = SpatialForce(np.zeros(3), self._force if on else np.zeros(3))
+        output.set_value([force])
+
+
+def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
+                push=None, meshcat=None) -> WalkingRun:
+    """Simulate Cassie under ``actor_spec`` following a zero-order-hold command schedule.
+
+    ``times`` (K,) are the instants (s) at which ``commands`` (K x 4) take
+    effect; the run lasts until ``times[-1]``. ``push`` = (force_W (3, N),
+    start s, duration s) applies a pelvis push.
+    """
+    times = np.asarray(times, dtype=float)
+    commands = np.asarray(commands, dtype=float)
+    if commands.ndim != 2 or commands.shape[1] != 4 or len(times) != len(commands):
+        raise ValueError(f"commands must be (K, 4) matching times (K,); got {commands.shape} "
+                         f"and {times.shape}")
+    if not np.all(np.isfinite(commands)):
+        raise ValueError("commands contain non-finite values")
+    make_actor, cassie_config = make_actor_factory(actor_spec)
+    builder = DiagramBuilder()
+    actuated = AddActuatedCassie(builder, cassie_config, make_actor)
+    schedule = PiecewisePolynomial.ZeroOrderHold(times, commands.T)
+    source = builder.AddNamedSystem("command_schedule", TrajectorySource(schedule))
+    builder.Connect(source.get_output_port(), actuated.actor.GetInputPort("command"))
+    if push is not None:
+        pusher = builder.AddNamedSystem("pelvis_push", PelvisPush(actuated.cassie.plant, *push))
+        builder.Connect(pusher.get_output_port(),
+                        actuated.cassie.plant.get_applied_spatial_force_input_port())
+    visualizer = None
+    if meshcat is not None:
+        from drake_cassie.diagrams import AddMeshcatVisualizer
+        visualizer = AddMeshcatVisualizer(builder, actuated.cassie, meshcat)
+    diagram = builder.Build()
+    plant = actuated.cassie.plant
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    plant_context = plant.GetMyContextFromRoot(root)
+    plant.SetPositions(plant_context, SolveStandingFixedPoint(
+        plant, float(np.clip(commands[0, 2], 0.8, 1.0))).positions)
+    monitor = FallMonitor(diagram, actuated.cassie)
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    outputs_context = actuated.cassie.outputs.GetMyContextFromRoot(root)
+    measured_port = actuated.cassie.measured_outputs
+    pose_port = actuated.cassie.pose_world
+    log_t, log_u, log_y, log_p = [], [], [], []
+    if visualizer is not None:
+        visualizer.StartRecording()
+    start = time.perf_counter()
+    duration = float(times[-1])
+    try:
+        for t in np.arange(log_period, duration + 1e-9, log_period):
+            simulator.AdvanceTo(t)
+            log_t.append(t)
+            log_u.append(schedule.value(t).ravel())
+            log_y.append(measured_port.Eval(outputs_context).copy())
+            log_p.append(pose_port.Eval(outputs_context).copy())
+    except RuntimeError:
+        if monitor.fall_time is None:
+            raise
+    wall = time.perf_counter() - start
+    if visualizer is not None:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+    return WalkingRun(actor_spec, np.array(log_t), np.array(log_u).reshape(-1, 4),
+                      np.array(log_y).reshape(-1, 4), np.array(log_p).reshape(-1, 3),
+                      duration, monitor.fall_time, monitor.reason, wall)
