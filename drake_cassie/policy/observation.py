@@ -81,12 +81,17 @@ class ObservationField:
       units: SI units of every element ("-" for dimensionless).
       elements: names of the elements, in order.
       description: what it is and in which frame it is expressed.
+      min_std: floor (field units) of the normalisation std: variations
+        smaller than this are not worth resolving, and a channel that
+        barely varies in the training data (a hip roll held by a standing
+        expert) must not turn small deviations into large network inputs.
     """
 
     name: str
     units: str
     elements: tuple[str, ...]
     description: str
+    min_std: tuple[float, ...] | float = 1.0
 
     @property
     def size(self) -> int:
@@ -95,35 +100,39 @@ class ObservationField:
 
 COMMAND_FIELD = ObservationField(
     "command", "m/s, m/s, m, rad/s", names.COMMAND_CHANNELS,
-    "walking command: heading-frame velocity, pelvis height, yaw rate")
+    "walking command: heading-frame velocity, pelvis height, yaw rate",
+    min_std=(0.1, 0.1, 0.02, 0.1))
 HEADING_ERROR_FIELD = ObservationField(
     "heading_error", "rad", ("heading_error",),
     "pelvis yaw minus the reference heading integrated from the commanded yaw rate, "
-    "wrapped to [-pi, pi]")
+    "wrapped to [-pi, pi]", min_std=0.05)
 GAIT_CLOCK_FIELD = ObservationField(
     "gait_clock", "-", ("sin_phase", "cos_phase"),
-    "sin and cos of 2*pi*t/gait_period (time-based gait phase)")
+    "sin and cos of 2*pi*t/gait_period (time-based gait phase)", min_std=0.1)
 STATE_FIELDS = (
     ObservationField(
         "pelvis_orientation_in_heading", "-", ("w", "x", "y", "z"),
-        "unit quaternion of the pelvis frame P in the heading frame H (yaw removed), w >= 0"),
+        "unit quaternion of the pelvis frame P in the heading frame H (yaw removed), w >= 0",
+        min_std=0.02),  # ~2 deg of tilt
     ObservationField(
         "pelvis_angular_velocity_in_pelvis", "rad/s", ("wx", "wy", "wz"),
-        "angular velocity of P in W, expressed in P (what the IMU gyro measures)"),
+        "angular velocity of P in W, expressed in P (what the IMU gyro measures)",
+        min_std=0.2),
     ObservationField(
         "pelvis_velocity_in_heading", "m/s", ("vx", "vy", "vz"),
-        "velocity of the pelvis origin in W, expressed in H"),
+        "velocity of the pelvis origin in W, expressed in H", min_std=0.05),
     ObservationField(
-        "motor_positions", "rad", names.MOTOR_JOINTS, "motor joint angles"),
+        "motor_positions", "rad", names.MOTOR_JOINTS, "motor joint angles", min_std=0.05),
     ObservationField(
-        "motor_velocities", "rad/s", names.MOTOR_JOINTS, "motor joint angular velocities"),
+        "motor_velocities", "rad/s", names.MOTOR_JOINTS, "motor joint angular velocities",
+        min_std=0.5),
     ObservationField(
         "passive_joint_positions", "rad", PASSIVE_OBSERVED_JOINTS,
-        "knee-spring (shin) and ankle (tarsus) joint angles"),
+        "knee-spring (shin) and ankle (tarsus) joint angles", min_std=0.02),
 )
 ACTION_FIELD = ObservationField(
     "motor_position_targets", "rad", names.MOTOR_JOINTS,
-    "desired motor positions sent to the joint PD")
+    "desired motor positions sent to the joint PD", min_std=0.02)
 
 STATE_SIZE = sum(f.size for f in STATE_FIELDS)
 PAIR_SIZE = STATE_SIZE + ACTION_SIZE
@@ -433,8 +442,7 @@ class Normalization:
             states: np.ndarray, actions: np.ndarray) -> "Normalization":
         """Statistics of training samples (N rows each).
 
-        A constant element (std below 1e-6) gets std 1 so it passes through
-        unscaled; other stds are floored at 1e-3 of their units.
+        Each std is floored at its field's ``min_std``.
         """
         blocks = {"command": commands, "heading_error": heading_errors.reshape(-1, 1),
                   "gait_clock": clocks, ACTION_FIELD.name: actions}
@@ -442,11 +450,11 @@ class Normalization:
         for field in STATE_FIELDS:
             blocks[field.name] = states[:, offset:offset + field.size]
             offset += field.size
+        floors = {f.name: np.broadcast_to(f.min_std, (f.size,)) for f in NORMALIZED_FIELDS}
         mean, std = {}, {}
         for name, data in blocks.items():
             mean[name] = data.mean(axis=0)
-            s = data.std(axis=0)
-            std[name] = np.where(s < 1e-6, 1.0, np.maximum(s, 1e-3))
+            std[name] = np.maximum(data.std(axis=0), floors[name])
         return cls(mean, std)
 
     def check(self) -> None:

@@ -1,0 +1,175 @@
+"""Training hyper-parameters (kept apart from the robot and policy config).
+
+``TrainingConfig`` is one typed tree; ``config_to_dict`` /
+``config_from_dict`` turn it into JSON-ready data and back (the run
+directory keeps it as ``config.json`` and a resumed run checks it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from typing import Any
+
+import numpy as np
+
+from drake_cassie import names
+from drake_cassie.policy.networks import ARCHITECTURES, NetworkConfig
+from drake_cassie.robot.cassie_plant import CassieConfig
+
+EXPERTS = ("standing", "walking")
+
+
+@dataclasses.dataclass
+class CommandBox:
+    """Commands are drawn uniformly in [low, high] per channel.
+
+    Attributes:
+      low, high: [vx_d (m/s), vy_d (m/s), z_d (m), yaw_rate_d (rad/s)].
+    """
+
+    low: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.85, 0.0])
+    high: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 1.0, 0.0])
+
+    def validate(self) -> None:
+        for name in ("low", "high"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (len(names.COMMAND_CHANNELS),) or not np.all(np.isfinite(value)):
+                raise ValueError(f"CommandBox.{name} needs {len(names.COMMAND_CHANNELS)} finite "
+                                 f"values {list(names.COMMAND_CHANNELS)}; got {getattr(self, name)}")
+        if np.any(np.asarray(self.low) > np.asarray(self.high)):
+            raise ValueError(f"CommandBox.low must be <= high; got low {self.low}, "
+                             f"high {self.high}")
+
+    def sample(self, rng: np.random.Generator, count: int = 1) -> np.ndarray:
+        """``count`` commands (count, 4)."""
+        return rng.uniform(np.asarray(self.low, float), np.asarray(self.high, float),
+                           size=(count, len(self.low)))
+
+
+def default_command_box(expert: str) -> CommandBox:
+    """The command box of an expert: heights only for standing; the walking prototype's range."""
+    if expert == "standing":
+        return CommandBox()
+    # Speeds the ALIP prototype walked at for 20 s without a fall
+    # (../shared/reference/walking_control.md), heights it crouched to.
+    return CommandBox(low=[-0.3, -0.2, 0.85, -0.4], high=[1.0, 0.2, 1.0, 0.4])
+
+
+@dataclasses.dataclass
+class TrainingConfig:
+    """Behaviour cloning then DAgger.
+
+    Attributes:
+      expert: "standing" or "walking".
+      seed: seeds every draw (numpy Generators and torch).
+      dagger_iterations: DAgger iterations after the behaviour-cloning one
+        (iteration 0), so the run has dagger_iterations + 1 iterations.
+      expert_rollouts: rollouts of the noisy expert at iteration 0.
+      rollouts_per_iteration: rollouts of the network (expert in shadow) per
+        DAgger iteration.
+      rollout_duration: s of simulated time per rollout (a fall ends it).
+      command_hold: s each drawn command is held within a rollout.
+      command_box: where commands are drawn.
+      action_noise_std: rad, Gaussian noise added to the expert's targets
+        (fresh every tick) when the expert drives. The standing expert (ankle
+        balance only, no stepping) falls within 4 s at 0.01 rad, holds at
+        0.006 rad from rest, but falls at 0.005 rad with a 0.01 m/s initial
+        velocity (checked on a few seeds), hence 0.003.
+      initial_pelvis_velocity_std: m/s, spread of the initial pelvis velocity
+        (world x, y, z) about rest (the standing expert falls from 0.05 m/s
+        forward, holds 0.02 m/s without action noise).
+      gradient_steps: Adam steps per iteration over the aggregated data.
+      batch_size: samples per step.
+      learning_rate: Adam step size.
+      num_workers: parallel rollout processes ('spawn'); <= 1 runs in-process.
+      policy_period: s between policy (and expert) ticks.
+      gait_period: s, the gait clock's period.
+      network: architecture and sizes.
+      cassie: the plant.
+    """
+
+    expert: str = "standing"
+    seed: int = 0
+    dagger_iterations: int = 4
+    expert_rollouts: int = 8
+    rollouts_per_iteration: int = 4
+    rollout_duration: float = 4.0
+    command_hold: float = 2.0
+    command_box: CommandBox = dataclasses.field(default_factory=CommandBox)
+    action_noise_std: float = 0.003
+    initial_pelvis_velocity_std: float = 0.005
+    gradient_steps: int = 2000
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    num_workers: int = 2
+    policy_period: float = 0.03
+    gait_period: float = 0.8
+    network: NetworkConfig = dataclasses.field(default_factory=NetworkConfig)
+    cassie: CassieConfig = dataclasses.field(default_factory=CassieConfig)
+
+    def validate(self) -> None:
+        if self.expert not in EXPERTS:
+            raise ValueError(f"Unknown expert '{self.expert}'. Valid experts are: {list(EXPERTS)}")
+        if self.network.architecture not in ARCHITECTURES:
+            raise ValueError(f"Unknown architecture '{self.network.architecture}'. "
+                             f"Valid architectures are: {list(ARCHITECTURES)}")
+        for name in ("dagger_iterations",):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0; got {getattr(self, name)}")
+        for name in ("expert_rollouts", "rollouts_per_iteration", "gradient_steps",
+                     "batch_size"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1; got {getattr(self, name)}")
+        for name in ("rollout_duration", "command_hold", "learning_rate", "policy_period",
+                     "gait_period"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be positive; got {value}")
+        for name in ("action_noise_std", "initial_pelvis_velocity_std"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0; got {getattr(self, name)}")
+        ratio = self.policy_period / self.cassie.time_step
+        if abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ValueError(f"policy_period {self.policy_period} s must be a whole number of "
+                             f"plant time steps ({self.cassie.time_step} s); ratio {ratio}")
+        self.command_box.validate()
+        self.cassie.validate()
+
+    @property
+    def iterations(self) -> int:
+        """All iterations: behaviour cloning plus DAgger."""
+        return self.dagger_iterations + 1
+
+
+def config_to_dict(config: Any) -> Any:
+    """A dataclass tree as JSON-ready data."""
+    return dataclasses.asdict(config)
+
+
+def config_from_dict(schema: type, data: Any) -> Any:
+    """Rebuild a dataclass tree (nested dataclasses, dicts, lists, scalars) from plain data."""
+    if dataclasses.is_dataclass(schema):
+        if not isinstance(data, dict):
+            raise ValueError(f"{schema.__name__}: expected a mapping, received {data!r}")
+        hints = typing.get_type_hints(schema)
+        known = {f.name for f in dataclasses.fields(schema)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"{schema.__name__}: unknown fields {sorted(unknown)}. "
+                             f"Valid fields are: {sorted(known)}")
+        return schema(**{k: config_from_dict(hints[k], v) for k, v in data.items()})
+    origin = typing.get_origin(schema)
+    args = typing.get_args(schema)
+    if origin in (typing.Union, types.UnionType):
+        if data is None and type(None) in args:
+            return None
+        return config_from_dict(next(a for a in args if a is not type(None)), data)
+    if origin is dict:
+        return {k: config_from_dict(args[1], v) for k, v in data.items()}
+    if origin in (list, tuple):
+        return origin(config_from_dict(args[0], v) for v in data)
+    if schema is float:
+        return float(data)
+    return data

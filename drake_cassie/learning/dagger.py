@@ -1,0 +1,296 @@
+"""Behaviour cloning followed by DAgger, resumable from a run directory.
+
+Iteration 0 (behaviour cloning): the expert drives, with Gaussian noise on
+its targets, from randomised commands; the network is fitted to the
+expert's (noise-free) targets. Iterations 1..N (DAgger): the latest network
+drives with the expert in shadow; the states it visits are relabelled with
+the expert's targets, aggregated with all earlier data, and the network is
+trained further (warm start, the same optimizer) on the aggregate.
+Normalisation statistics are fitted once, on the iteration-0 data, and then
+frozen (so warm-started weights keep their meaning).
+
+Run directory (everything written atomically after each iteration; the
+progress file last, so an interrupted iteration is simply redone)::
+
+    config.json            the TrainingConfig (a resumed run must match it)
+    dataset.npz            all rollouts so far (learning.dataset.Dataset)
+    training_state_<i>.pt  network + optimizer state after iteration i (tensors only;
+                           only the last completed iteration's is kept)
+    progress.json          completed iterations and one record per iteration
+    policy.pt / .json      the latest policy checkpoint
+    checkpoints/iteration_<i>_samples_<n>.pt / .json   each iteration's policy
+
+Every draw is seeded from (seed, iteration, rollout index) so a resumed run
+draws exactly what an uninterrupted one would.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from pydrake.systems.framework import DiagramBuilder
+from tqdm import tqdm
+
+from drake_cassie.learning.config import TrainingConfig, config_from_dict, config_to_dict
+from drake_cassie.learning.dataset import Dataset, TrainingArrays
+from drake_cassie.learning.experts import make_expert
+from drake_cassie.learning.rollout import RolloutCollector, RolloutData, RolloutTask
+from drake_cassie.policy.checkpoint import (PolicyModel, load_policy, make_policy, save_policy,
+                                            spec_for_plant)
+from drake_cassie.policy.observation import ACTION_SIZE, StateFeatureExtractor
+from drake_cassie.robot.cassie_plant import AddCassie
+
+# Config fields a resumed run may change: more iterations, other workers.
+RESUMABLE_CHANGES = ("dagger_iterations", "num_workers")
+TRAINING_SEED_STREAM = 1_000_003  # keeps batch draws apart from rollout draws
+
+
+class RunDirectoryError(ValueError):
+    """A run directory does not match the requested run."""
+
+
+@dataclasses.dataclass
+class IterationRecord:
+    """What one iteration did (progress.json keeps one per iteration).
+
+    on_policy_action_rms: rad, RMS difference between the network's and the
+      expert's targets on the states the network visited (DAgger iterations).
+    """
+
+    iteration: int
+    driver: str
+    rollouts: int
+    new_samples: int
+    total_samples: int
+    falls: int
+    mean_rollout_duration: float
+    on_policy_action_rms: float | None
+    train_loss: float
+    collection_wall_time: float
+    training_wall_time: float
+    checkpoint: str
+
+
+@dataclasses.dataclass
+class RunPaths:
+    root: Path
+
+    @property
+    def config(self) -> Path:
+        return self.root / "config.json"
+
+    @property
+    def progress(self) -> Path:
+        return self.root / "progress.json"
+
+    @property
+    def dataset(self) -> Path:
+        return self.root / "dataset.npz"
+
+    def training_state(self, iteration: int) -> Path:
+        return self.root / f"training_state_{iteration:03d}.pt"
+
+    @property
+    def policy(self) -> Path:
+        return self.root / "policy"
+
+    @property
+    def checkpoints(self) -> Path:
+        return self.root / "checkpoints"
+
+
+def _write_json(path: Path, data) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1))
+    os.replace(tmp, path)
+
+
+def rollout_tasks(config: TrainingConfig, iteration: int,
+                  driver_checkpoint: Path | None) -> list[RolloutTask]:
+    """The rollouts of an iteration: commands, noise and initial velocities drawn per rollout."""
+    count = config.expert_rollouts if driver_checkpoint is None else config.rollouts_per_iteration
+    ticks = int(np.ceil(config.rollout_duration / config.policy_period)) + 2
+    holds = max(1, int(np.ceil(config.rollout_duration / config.command_hold)))
+    tasks = []
+    for index in range(count):
+        rng = np.random.default_rng([config.seed, iteration, index])
+        commands = config.command_box.sample(rng, holds)
+        velocity = rng.normal(0.0, config.initial_pelvis_velocity_std, 3)
+        noise = None
+        if driver_checkpoint is None:
+            noise = rng.normal(0.0, config.action_noise_std, (ticks, ACTION_SIZE))
+        tasks.append(RolloutTask(
+            iteration=iteration, index=index, expert=config.expert, cassie=config.cassie,
+            policy_period=config.policy_period, duration=config.rollout_duration,
+            command_times=config.command_hold * np.arange(holds), command_values=commands,
+            action_noise=noise,
+            driver_checkpoint=None if driver_checkpoint is None else str(driver_checkpoint),
+            initial_pelvis_velocity=velocity))
+    return tasks
+
+
+def fit(model: PolicyModel, optimizer: torch.optim.Optimizer, arrays: TrainingArrays,
+        config: TrainingConfig, iteration: int, *, progress: bool = True) -> float:
+    """``config.gradient_steps`` Adam steps of MSE on normalised targets; mean loss of the last 10 %."""
+    network = model.network
+    rng = np.random.default_rng([config.seed, iteration, TRAINING_SEED_STREAM])
+    torch.manual_seed(int(rng.integers(2**31)))
+    network.train()
+    losses = []
+    steps = tqdm(range(config.gradient_steps), desc=f"iteration {iteration} training",
+                 disable=not progress, leave=False)
+    for step in steps:
+        indices = rng.integers(0, arrays.num_samples, size=config.batch_size)
+        observation, history, labels = arrays.batch(indices)
+        obs, hist = network.normalize_inputs(observation, history)
+        loss = torch.mean((network.forward_normalized(obs, hist)
+                           - network.normalize_actions(labels)) ** 2)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        losses.append(loss.item())
+        if step % 50 == 0:
+            steps.set_postfix(loss=f"{losses[-1]:.4f}")
+    network.eval()
+    tail = losses[-max(1, len(losses) // 10):]
+    return float(np.mean(tail))
+
+
+def _check_config(paths: RunPaths, config: TrainingConfig) -> None:
+    stored = json.loads(paths.config.read_text())
+    requested = json.loads(json.dumps(config_to_dict(config)))
+    differing = sorted(k for k in set(stored) | set(requested)
+                       if k not in RESUMABLE_CHANGES and stored.get(k) != requested.get(k))
+    if differing:
+        details = "; ".join(f"{k}: run has {stored.get(k)!r}, requested {requested.get(k)!r}"
+                            for k in differing)
+        raise RunDirectoryError(
+            f"{paths.root} holds a run with a different config ({details}). Resume with the "
+            f"same settings, or use another --run-dir")
+
+
+def load_run_config(run_dir: Path) -> TrainingConfig:
+    """The config stored in a run directory."""
+    return config_from_dict(TrainingConfig, json.loads(RunPaths(Path(run_dir)).config.read_text()))
+
+
+def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True,
+                 collector: RolloutCollector | None = None) -> list[IterationRecord]:
+    """Run (or resume) behaviour cloning + DAgger in ``run_dir``; returns all iteration records."""
+    config.validate()
+    paths = RunPaths(Path(run_dir))
+    paths.root.mkdir(parents=True, exist_ok=True)
+    if paths.config.exists():
+        _check_config(paths, config)
+    _write_json(paths.config, config_to_dict(config))  # records a changed iteration count
+    records: list[IterationRecord] = []
+    completed = 0
+    if paths.progress.exists():
+        stored = json.loads(paths.progress.read_text())
+        completed = stored["completed_iterations"]
+        records = [IterationRecord(**r) for r in stored["iterations"]]
+    if completed >= config.iterations:
+        return records
+
+    torch.set_num_threads(1)
+    plant = AddCassie(DiagramBuilder(), config.cassie).plant
+    make_expert(config.expert, plant, config.policy_period)  # fail here, not in a worker
+    features = StateFeatureExtractor(plant)
+    if completed == 0:
+        dataset = Dataset()
+        spec = spec_for_plant(plant, config.network.architecture,
+                              policy_period=config.policy_period,
+                              gait_period=config.gait_period, network=config.network)
+        model = make_policy(spec, seed=config.seed)
+        optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)
+        driver = None
+    else:
+        dataset = Dataset.load(paths.dataset).keep_iterations_before(completed)
+        driver = paths.root / records[-1].checkpoint
+        model = load_policy(driver)
+        optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)
+        state = torch.load(paths.training_state(completed - 1), map_location="cpu",
+                           weights_only=True)
+        model.network.load_state_dict(state["network"])
+        optimizer.load_state_dict(state["optimizer"])
+
+    own_collector = collector is None
+    collector = collector or RolloutCollector(config.num_workers)
+    try:
+        for iteration in range(completed, config.iterations):
+            start = time.perf_counter()
+            tasks = rollout_tasks(config, iteration, None if iteration == 0 else driver)
+            bar = lambda it, total: tqdm(it, total=total, desc=f"iteration {iteration} rollouts",
+                                         disable=not progress, leave=False)
+            rollouts = collector.run(tasks, progress=bar)
+            collection_wall = time.perf_counter() - start
+            for rollout in rollouts:
+                dataset.add(rollout)
+            start = time.perf_counter()
+            arrays = TrainingArrays(dataset, features, model.spec)
+            if iteration == 0:
+                model.spec.normalization = arrays.fit_normalization()
+                model.network.set_normalization(model.spec.normalization)
+            loss = fit(model, optimizer, arrays, config, iteration, progress=progress)
+            training_wall = time.perf_counter() - start
+            model.spec.training = {
+                "expert": config.expert, "iteration": iteration, "samples": dataset.num_samples,
+                "expert_samples": sum(r.samples for r in dataset.rollouts if r.driver == "expert"),
+                "seed": config.seed, "train_loss": loss}
+            name = f"iteration_{iteration:03d}_samples_{dataset.num_samples:07d}"
+            checkpoint = paths.checkpoints / name
+            dataset.save(paths.dataset)
+            save_policy(model, checkpoint)
+            save_policy(model, paths.policy)
+            state_path = paths.training_state(iteration)
+            tmp = state_path.with_name(state_path.name + ".tmp")
+            torch.save({"network": model.network.state_dict(),
+                        "optimizer": optimizer.state_dict(), "iteration": iteration}, tmp)
+            os.replace(tmp, state_path)
+            records.append(_record(iteration, rollouts, dataset, loss, collection_wall,
+                                   training_wall, checkpoint.relative_to(paths.root)))
+            _write_json(paths.progress, {"completed_iterations": iteration + 1,
+                                         "iterations": [dataclasses.asdict(r) for r in records]})
+            for old in paths.root.glob("training_state_*.pt"):
+                if old != state_path:
+                    old.unlink()
+            if progress:
+                print(_format_record(records[-1]), flush=True)
+            driver = checkpoint
+    finally:
+        if own_collector:
+            collector.close()
+    return records
+
+
+def _record(iteration: int, rollouts: list[RolloutData], dataset: Dataset, loss: float,
+            collection_wall: float, training_wall: float, checkpoint: Path) -> IterationRecord:
+    driver = rollouts[0].driver if rollouts else "expert"
+    on_policy = None
+    if driver == "policy":
+        difference = np.concatenate([r.applied_targets - r.expert_targets for r in rollouts])
+        on_policy = float(np.sqrt(np.mean(difference ** 2))) if len(difference) else None
+    durations = [r.times[-1] + (r.times[1] - r.times[0] if len(r.times) > 1 else 0.0)
+                 for r in rollouts if r.num_samples]
+    return IterationRecord(
+        iteration=iteration, driver=driver, rollouts=len(rollouts),
+        new_samples=sum(r.num_samples for r in rollouts), total_samples=dataset.num_samples,
+        falls=sum(r.fell_at is not None for r in rollouts),
+        mean_rollout_duration=float(np.mean(durations)) if durations else 0.0,
+        on_policy_action_rms=on_policy, train_loss=loss,
+        collection_wall_time=collection_wall, training_wall_time=training_wall,
+        checkpoint=str(checkpoint))
+
+
+def _format_record(r: IterationRecord) -> str:
+    rms = "-" if r.on_policy_action_rms is None else f"{r.on_policy_action_rms:.4f} rad"
+    return (f"iteration {r.iteration} ({r.driver} drove): {r.rollouts} rollouts, {r.falls} fell, "
+            f"{r.new_samples} new / {r.total_samples} samples, loss {r.train_loss:.4f}, "
+            f"on-policy action RMS {rms}, wall {r.collection_wall_time:.1f} s + "
+            f"{r.training_wall_time:.1f} s -> {r.checkpoint}")

@@ -1,0 +1,145 @@
+"""The aggregated DAgger dataset and the network's training batches.
+
+The dataset keeps what rollouts logged -- raw plant states, tick times,
+commands, applied and expert targets -- per tick, tagged by iteration and
+rollout. Observations are rebuilt from those with the policy's own
+feature code (:mod:`drake_cassie.policy.observation`), so the dataset
+outlives changes of the observation layout.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from drake_cassie.learning.rollout import RolloutData
+from drake_cassie.policy.checkpoint import PolicySpec
+from drake_cassie.policy.observation import (Normalization, StateFeatureExtractor,
+                                             flat_observation, gait_clock, gather_history,
+                                             reference_headings, wrap_angle)
+
+ARRAYS = ("times", "plant_states", "commands", "applied_targets", "expert_targets")
+
+
+@dataclasses.dataclass
+class RolloutSummary:
+    iteration: int
+    index: int
+    driver: str
+    samples: int
+    fell_at: float | None
+    fall_reason: str | None
+    wall_time: float
+
+
+class Dataset:
+    """Ticks of many rollouts, concatenated in the order they were added."""
+
+    def __init__(self):
+        self._chunks: list[dict[str, np.ndarray]] = []
+        self.rollouts: list[RolloutSummary] = []
+        self._cache: dict[str, np.ndarray] | None = None
+
+    def add(self, rollout: RolloutData) -> None:
+        if rollout.num_samples == 0:
+            return
+        self._chunks.append({k: np.asarray(getattr(rollout, k)) for k in ARRAYS})
+        self.rollouts.append(RolloutSummary(rollout.iteration, rollout.index, rollout.driver,
+                                            rollout.num_samples, rollout.fell_at,
+                                            rollout.fall_reason, rollout.wall_time))
+        self._cache = None
+
+    @property
+    def num_samples(self) -> int:
+        return sum(r.samples for r in self.rollouts)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Concatenated arrays, plus ``iteration``, ``rollout`` and ``rollout_start`` per sample."""
+        if self._cache is None:
+            if not self._chunks:
+                raise ValueError("the dataset is empty")
+            out = {k: np.concatenate([c[k] for c in self._chunks]) for k in ARRAYS}
+            lengths = np.array([r.samples for r in self.rollouts])
+            starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+            out["rollout"] = np.repeat(np.arange(len(lengths)), lengths)
+            out["rollout_start"] = np.repeat(starts, lengths)
+            out["iteration"] = np.repeat([r.iteration for r in self.rollouts], lengths)
+            self._cache = out
+        return self._cache
+
+    def keep_iterations_before(self, iteration: int) -> "Dataset":
+        """A dataset of the rollouts of iterations < ``iteration``."""
+        kept = Dataset()
+        for chunk, summary in zip(self._chunks, self.rollouts):
+            if summary.iteration < iteration:
+                kept._chunks.append(chunk)
+                kept.rollouts.append(summary)
+        return kept
+
+    def save(self, path: Path) -> None:
+        """Write atomically (a temporary file renamed over ``path``)."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        arrays = {f"{k}_{i}": c[k] for i, c in enumerate(self._chunks) for k in ARRAYS}
+        summaries = json.dumps([dataclasses.asdict(r) for r in self.rollouts])
+        np.savez(tmp, rollouts=np.array(summaries), **arrays)
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path: Path) -> "Dataset":
+        dataset = cls()
+        with np.load(path, allow_pickle=False) as data:
+            summaries = json.loads(str(data["rollouts"]))
+            for i, summary in enumerate(summaries):
+                dataset._chunks.append({k: data[f"{k}_{i}"] for k in ARRAYS})
+                dataset.rollouts.append(RolloutSummary(**summary))
+        return dataset
+
+
+class TrainingArrays:
+    """Observations (rebuilt from a dataset) and labels, served as torch batches."""
+
+    def __init__(self, dataset: Dataset, features: StateFeatureExtractor, spec: PolicySpec):
+        data = dataset.arrays()
+        self._spec = spec
+        self.states = features(data["plant_states"])
+        self.commands = data["commands"]
+        yaw = features.yaw(data["plant_states"])
+        psi = reference_headings(yaw, self.commands[:, 3], data["rollout_start"],
+                                 spec.policy_period)
+        self.heading_errors = wrap_angle(yaw - psi)[:, None]
+        self.clocks = gait_clock(data["times"], spec.observation.gait_period)
+        self.applied = data["applied_targets"]
+        self.labels = data["expert_targets"]
+        self.rollout_start = data["rollout_start"]
+        self.num_samples = len(self.labels)
+
+    def fit_normalization(self) -> Normalization:
+        """Statistics of these samples (actions: the expert's targets)."""
+        return Normalization.fit(self.commands, self.heading_errors, self.clocks, self.states,
+                                 self.labels)
+
+    def observations(self, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Raw flat observations (B, obs) and encoder histories (B, L, 44) or None."""
+        obs_config = self._spec.observation
+        history = gather_history(self.states, self.applied, self.rollout_start, indices,
+                                 max(obs_config.buffer_length, 1),
+                                 np.asarray(self._spec.nominal_motor_positions))
+        observation = flat_observation(self.commands[indices], self.heading_errors[indices],
+                                       self.clocks[indices], self.states[indices], history,
+                                       obs_config.history_length)
+        encoder = (history[:, :obs_config.encoder_history_length]
+                   if obs_config.encoder_history_length > 0 else None)
+        return observation, encoder
+
+    def batch(self, indices: np.ndarray):
+        """Torch tensors (observation, encoder history or None, expert targets) for ``indices``."""
+        observation, encoder = self.observations(indices)
+        as_tensor = lambda a: torch.from_numpy(np.ascontiguousarray(a, dtype=np.float32))
+        return (as_tensor(observation), None if encoder is None else as_tensor(encoder),
+                as_tensor(self.labels[indices]))

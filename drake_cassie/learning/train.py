@@ -1,0 +1,125 @@
+"""Train a walking policy by behaviour cloning + DAgger from an expert actor.
+
+    python -m drake_cassie.learning.train --expert standing|walking \\
+        --architecture mlp|cnn --run-dir runs/standing_mlp --iterations 4 \\
+        [--expert-rollouts 8] [--rollouts-per-iteration 4] [--rollout-duration 4] \\
+        [--command-hold 2] [--command-low VX VY Z YAW] [--command-high VX VY Z YAW] \\
+        [--action-noise 0.005] [--initial-velocity-noise 0.01] \\
+        [--gradient-steps 2000] [--batch-size 256] [--learning-rate 1e-3] \\
+        [--workers 2] [--seed 0] [--policy-period 0.03] [--time-step 0.0005] \\
+        [--config training.json] [--quiet]
+
+Iteration 0 clones the noisy expert; each of the ``--iterations`` DAgger
+iterations after it rolls out the latest network with the expert in
+shadow, relabels, aggregates and retrains. After every iteration the run
+directory holds the dataset, the optimizer state and a checkpoint
+``checkpoints/iteration_<i>_samples_<n>.{pt,json}`` (``policy.{pt,json}`` is
+the latest). Running the same command again resumes an interrupted run
+where it stopped; a larger ``--iterations`` continues a finished one.
+
+``--config`` reads a JSON TrainingConfig (any subset of its fields, e.g.
+``{"cassie": {"pd_gains": {...}}}``); flags given on the command line
+override it. The command box defaults to heights 0.85-1.0 m at rest for
+``standing`` and to the walking prototype's range for ``walking``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from drake_cassie.learning.config import (EXPERTS, TrainingConfig, config_from_dict,
+                                          default_command_box)
+from drake_cassie.learning.experts import ExpertError
+from drake_cassie.policy.networks import ARCHITECTURES
+
+# flag -> TrainingConfig attribute path
+FLAG_FIELDS = {
+    "expert": "expert", "architecture": "network.architecture", "iterations": "dagger_iterations",
+    "expert_rollouts": "expert_rollouts", "rollouts_per_iteration": "rollouts_per_iteration",
+    "rollout_duration": "rollout_duration", "command_hold": "command_hold",
+    "command_low": "command_box.low", "command_high": "command_box.high",
+    "action_noise": "action_noise_std", "initial_velocity_noise": "initial_pelvis_velocity_std",
+    "gradient_steps": "gradient_steps", "batch_size": "batch_size",
+    "learning_rate": "learning_rate", "workers": "num_workers", "seed": "seed",
+    "policy_period": "policy_period", "time_step": "cassie.time_step",
+}
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    d = TrainingConfig()
+    parser.add_argument("--run-dir", type=Path, required=True)
+    parser.add_argument("--config", type=Path, default=None,
+                        help="JSON file with (part of) a TrainingConfig")
+    parser.add_argument("--expert", choices=EXPERTS, help="required unless --config sets it")
+    parser.add_argument("--architecture", choices=ARCHITECTURES,
+                        help=f"default {d.network.architecture}")
+    parser.add_argument("--iterations", type=int,
+                        help=f"DAgger iterations after behaviour cloning (default "
+                             f"{d.dagger_iterations})")
+    for flag, kind, default, units in (
+            ("expert-rollouts", int, d.expert_rollouts, ""),
+            ("rollouts-per-iteration", int, d.rollouts_per_iteration, ""),
+            ("rollout-duration", float, d.rollout_duration, " s"),
+            ("command-hold", float, d.command_hold, " s"),
+            ("action-noise", float, d.action_noise_std, " rad (std on the expert's targets)"),
+            ("initial-velocity-noise", float, d.initial_pelvis_velocity_std, " m/s"),
+            ("gradient-steps", int, d.gradient_steps, " per iteration"),
+            ("batch-size", int, d.batch_size, ""),
+            ("learning-rate", float, d.learning_rate, ""),
+            ("workers", int, d.num_workers, " rollout processes"),
+            ("seed", int, d.seed, ""),
+            ("policy-period", float, d.policy_period, " s"),
+            ("time-step", float, d.cassie.time_step, " s, plant")):
+        parser.add_argument(f"--{flag}", type=kind, help=f"default {default}{units}")
+    parser.add_argument("--command-low", type=float, nargs=4, metavar=("VX", "VY", "Z", "YAW"))
+    parser.add_argument("--command-high", type=float, nargs=4, metavar=("VX", "VY", "Z", "YAW"))
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    return parser
+
+
+def parse_config(argv=None) -> tuple[TrainingConfig, Path, bool]:
+    """The TrainingConfig, run directory and progress flag from the command line."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    data = json.loads(args.config.read_text()) if args.config is not None else {}
+    config = config_from_dict(TrainingConfig, data)
+    if args.expert is None and "expert" not in data:
+        parser.error("--expert is required (or set 'expert' in --config)")
+    for flag, path in FLAG_FIELDS.items():
+        value = getattr(args, flag)
+        if value is None:
+            continue
+        *parents, leaf = path.split(".")
+        target = config
+        for parent in parents:
+            target = getattr(target, parent)
+        setattr(target, leaf, list(value) if isinstance(value, list) else value)
+    if "command_box" not in data:
+        box = default_command_box(config.expert)
+        config.command_box.low = args.command_low or box.low
+        config.command_box.high = args.command_high or box.high
+    return config, args.run_dir, not args.quiet
+
+
+def main(argv=None) -> int:
+    config, run_dir, progress = parse_config(argv)
+    from drake_cassie.learning.dagger import run_training
+    try:
+        records = run_training(config, run_dir, progress=progress)
+    except (ExpertError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    if records:
+        last = records[-1]
+        print(f"{run_dir}: {len(records)} iterations done, {last.total_samples} samples; "
+              f"latest policy {run_dir / 'policy.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""Behaviour cloning + DAgger: end to end on a toy budget, resuming, and a clone that stands."""
+
+import dataclasses
+import hashlib
+import json
+import shutil
+import sys
+
+import numpy as np
+import pytest
+import torch
+from pydrake.systems.analysis import Simulator
+
+from drake_cassie.diagrams import MakeCassieWalker
+from drake_cassie.learning import train
+from drake_cassie.learning.config import CommandBox, TrainingConfig, config_to_dict
+from drake_cassie.learning.dagger import (RunDirectoryError, load_run_config, rollout_tasks,
+                                          run_training)
+from drake_cassie.learning.dataset import Dataset
+from drake_cassie.learning.rollout import run_rollout
+from drake_cassie.policy.checkpoint import load_policy, make_policy
+from drake_cassie.policy.walking_policy import policy_actor
+from drake_cassie.robot.fall_detection import FallMonitor, pelvis_tilt
+
+TOY = TrainingConfig(expert="standing", seed=7, dagger_iterations=0, expert_rollouts=2,
+                     rollouts_per_iteration=2, rollout_duration=2.0, command_hold=2.0,
+                     gradient_steps=100, batch_size=64, num_workers=2)
+
+
+def _sha(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.mark.slow
+def test_one_dagger_iteration_runs_end_to_end_and_resumes(tmp_path):
+    """BC, then one DAgger iteration resumed from the run directory (2 worker processes), then an
+    interrupted DAgger iteration redone: the redone data and weights equal the first ones."""
+    run = tmp_path / "run"
+    records = run_training(TOY, run, progress=False)
+    assert [r.driver for r in records] == ["expert"]
+    bc_checkpoint = run / records[0].checkpoint
+    bc_sha = _sha(bc_checkpoint.with_suffix(".pt"))
+    shutil.copy(run / "training_state_000.pt", tmp_path / "state_000.pt")
+
+    more = dataclasses.replace(TOY, dagger_iterations=1)
+    records = run_training(more, run, progress=False)
+    assert [r.driver for r in records] == ["expert", "policy"]
+    assert _sha(bc_checkpoint.with_suffix(".pt")) == bc_sha  # iteration 0 was not redone
+    dagger = records[1]
+    assert dagger.new_samples > 0 and dagger.on_policy_action_rms is not None
+    assert dagger.total_samples == records[0].total_samples + dagger.new_samples
+    assert dagger.checkpoint.endswith(f"samples_{dagger.total_samples:07d}")
+    sidecar = json.loads((run / (dagger.checkpoint + ".json")).read_text())
+    assert sidecar["training"]["samples"] == dagger.total_samples
+    assert sidecar["training"]["expert_samples"] == records[0].total_samples
+    latest, iteration_1 = load_policy(run / "policy"), load_policy(run / dagger.checkpoint)
+    for name, tensor in latest.network.state_dict().items():
+        torch.testing.assert_close(tensor, iteration_1.network.state_dict()[name], rtol=0, atol=0)
+    dataset = Dataset.load(run / "dataset.npz")
+    assert sorted({r.iteration for r in dataset.rollouts}) == [0, 1]
+    assert dataset.num_samples == dagger.total_samples
+    assert load_run_config(run) == more
+    assert [p.name for p in run.glob("training_state_*.pt")] == ["training_state_001.pt"]
+
+    # Interrupt iteration 1 after its data and weights were written, before its progress entry.
+    first_arrays, first_sha = dataset.arrays(), _sha(run / (dagger.checkpoint + ".pt"))
+    progress = json.loads((run / "progress.json").read_text())
+    progress["completed_iterations"], progress["iterations"] = 1, progress["iterations"][:1]
+    (run / "progress.json").write_text(json.dumps(progress))
+    shutil.copy(tmp_path / "state_000.pt", run / "training_state_000.pt")  # not yet removed
+    redone = run_training(more, run, progress=False)
+    assert len(redone) == 2 and redone[1].total_samples == dagger.total_samples
+    again = Dataset.load(run / "dataset.npz").arrays()
+    for name in ("plant_states", "applied_targets", "expert_targets"):
+        np.testing.assert_array_equal(again[name], first_arrays[name])
+    assert _sha(run / (redone[1].checkpoint + ".pt")) == first_sha
+
+
+def test_resuming_with_another_config_is_refused(tmp_path):
+    """A run directory made with one config refuses another, naming the differing field."""
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps(config_to_dict(TOY)))
+    with pytest.raises(RunDirectoryError, match="seed: run has 7, requested 8"):
+        run_training(dataclasses.replace(TOY, seed=8), run, progress=False)
+
+
+def _stand(model, duration=3.0):
+    """Pelvis heights (m) and tilts (deg) every 0.1 s under ``model``, and the fall time or None."""
+    walker = MakeCassieWalker(None, policy_actor(model))
+    simulator = Simulator(walker.diagram)
+    root = simulator.get_mutable_context()
+    walker.diagram.GetInputPort("command").FixValue(root, [0.0, 0.0, 0.9, 0.0])
+    monitor = FallMonitor(walker.diagram, walker.cassie)
+    simulator.set_monitor(monitor)
+    plant = walker.cassie.plant
+    pelvis, plant_context = plant.GetBodyByName("pelvis"), plant.GetMyContextFromRoot(root)
+    heights, tilts = [], []
+    try:
+        for t in np.arange(0.1, duration + 1e-9, 0.1):
+            simulator.AdvanceTo(t)
+            X_WP = plant.EvalBodyPoseInWorld(plant_context, pelvis)
+            heights.append(X_WP.translation()[2])
+            tilts.append(np.degrees(pelvis_tilt(X_WP.rotation().matrix())))
+    except RuntimeError:
+        if monitor.fall_time is None:
+            raise
+    return np.array(heights), np.array(tilts), monitor.fall_time
+
+
+@pytest.mark.slow
+def test_behaviour_cloned_standing_policy_stands(tmp_path):
+    """A network cloned from 3 noisy 3 s demonstrations of the standing expert holds Cassie 3 s
+    (pelvis above 0.8 m and within 3 cm of 0.9 m at the end, tilt below 5 deg), tracking the
+    expert within 0.01 rad RMS on its own trajectory; the same network untrained falls."""
+    config = dataclasses.replace(
+        TOY, expert_rollouts=3, rollout_duration=3.0, command_hold=3.0,
+        command_box=CommandBox([0, 0, 0.9, 0], [0, 0, 0.9, 0]), gradient_steps=500,
+        batch_size=128, num_workers=1)
+    records = run_training(config, tmp_path / "run", progress=False)
+    assert records[0].falls == 0
+    model = load_policy(tmp_path / "run" / "policy")
+    heights, tilts, fell_at = _stand(model)
+    assert fell_at is None
+    assert heights.min() > 0.8 and abs(heights[-1] - 0.9) < 0.03 and tilts.max() < 5.0
+
+    # On its own trajectory, relabelled by the expert in shadow (a DAgger collection).
+    task = rollout_tasks(config, 1, tmp_path / "run" / "policy")[0]
+    rollout = run_rollout(task)
+    assert rollout.fell_at is None
+    assert np.sqrt(np.mean((rollout.applied_targets - rollout.expert_targets) ** 2)) < 0.01
+
+    untrained = make_policy(model.spec, seed=0)
+    assert _stand(untrained)[2] is not None
+
+
+def test_cli_overrides_a_config_file(tmp_path):
+    """Flags override a --config JSON file; unspecified fields keep the file's or the defaults."""
+    path = tmp_path / "training.json"
+    path.write_text(json.dumps({"expert": "standing", "seed": 3, "cassie": {"time_step": 0.001},
+                                "command_box": {"low": [0, 0, 0.9, 0], "high": [0, 0, 0.95, 0]}}))
+    config, run_dir, progress = train.parse_config(
+        ["--run-dir", str(tmp_path / "r"), "--config", str(path), "--seed", "5",
+         "--architecture", "cnn", "--iterations", "2", "--quiet"])
+    assert (config.seed, config.cassie.time_step, config.network.architecture) == (5, 0.001, "cnn")
+    assert config.dagger_iterations == 2 and config.command_box.high[2] == 0.95
+    assert not progress and run_dir == tmp_path / "r"
+    walking, _, _ = train.parse_config(["--run-dir", "r", "--expert", "walking"])
+    assert walking.command_box.high[0] == 1.0  # the walking command box
+
+
+def test_cli_reports_a_missing_walking_expert(tmp_path, monkeypatch, capsys):
+    """`--expert walking` without drake_cassie.control.walking exits 2 with a clear message."""
+    monkeypatch.setitem(sys.modules, "drake_cassie.control.walking", None)
+    status = train.main(["--expert", "walking", "--run-dir", str(tmp_path / "w"),
+                         "--workers", "1", "--quiet"])
+    assert status == 2
+    assert "WalkingController is not available" in capsys.readouterr().err

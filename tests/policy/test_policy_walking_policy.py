@@ -1,0 +1,112 @@
+"""WalkingPolicy as a Drake actor: ports, periodic update, history in state, reproducibility."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_cassie.diagrams import MakeCassieWalker
+from drake_cassie.policy.checkpoint import (CheckpointError, make_policy, save_policy,
+                                            spec_for_plant)
+from drake_cassie.policy.networks import NetworkConfig
+from drake_cassie.policy.observation import PAIR_SIZE, STATE_SIZE
+from drake_cassie.policy.walking_policy import WalkingPolicy, policy_actor
+from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig, JointPdGains
+
+TINY = dict(hidden_sizes=[16, 16], encoder_channels=[4, 4])
+COMMAND = [0.2, 0.0, 0.9, 0.1]
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return AddCassie(DiagramBuilder()).plant
+
+
+def _model(plant, architecture="mlp", **spec_kwargs):
+    spec = spec_for_plant(plant, architecture,
+                          network=NetworkConfig(architecture=architecture, **TINY), **spec_kwargs)
+    return make_policy(spec, seed=3)
+
+
+def _simulate(model, duration, on_tick=None):
+    walker = MakeCassieWalker(None, policy_actor(model))
+    simulator = Simulator(walker.diagram)
+    root = simulator.get_mutable_context()
+    walker.diagram.GetInputPort("command").FixValue(root, COMMAND)
+    policy_context = walker.actor.GetMyContextFromRoot(root)
+    outputs = []
+    for t in np.arange(0.0, duration + 1e-9, model.spec.policy_period):
+        simulator.AdvanceTo(t + 1e-4)  # just past tick t
+        outputs.append(walker.actor.get_output_port().Eval(policy_context).copy())
+        if on_tick is not None:
+            on_tick(walker.actor, policy_context)
+    return walker, simulator, np.array(outputs)
+
+
+@pytest.mark.parametrize("architecture", ["mlp", "cnn"])
+def test_random_policy_runs_in_a_walker_diagram(plant, architecture):
+    """A tiny random-weight policy drives Cassie 0.3 s: right port sizes, one update per tick."""
+    walker, simulator, outputs = _simulate(_model(plant, architecture), 0.3)
+    policy = walker.actor
+    assert policy.GetInputPort("command").size() == 4
+    assert policy.GetInputPort("cassie_state").size() == 49
+    assert policy.GetOutputPort("motor_position_targets").size() == 10
+    assert policy.ticks(policy.GetMyContextFromRoot(simulator.get_context())) == 11
+    assert np.all(np.isfinite(outputs)) and outputs.shape == (11, 10)
+    assert not np.allclose(outputs[0], outputs[-1])  # the network acts, not a constant
+
+
+def test_history_in_state_shifts_one_pair_per_tick(plant):
+    """After each tick, row 0 of the history is [s_k, a_k] (a_k = the output) and the rest moved down."""
+    buffers = []
+    _, _, outputs = _simulate(_model(plant), 0.24,
+                              on_tick=lambda p, c: buffers.append(p.history(c).copy()))
+    assert buffers[0].shape == (4, PAIR_SIZE)
+    nominal = _model(plant).spec.nominal_motor_positions
+    np.testing.assert_allclose(buffers[0][1:, STATE_SIZE:], np.tile(nominal, (3, 1)))
+    for k in range(len(buffers)):
+        np.testing.assert_allclose(buffers[k][0, STATE_SIZE:], outputs[k], atol=1e-12)
+        if k > 0:
+            np.testing.assert_array_equal(buffers[k][1:], buffers[k - 1][:-1])
+
+
+def test_reinitialised_run_repeats_exactly(plant):
+    """Two runs from Initialize on one diagram give identical targets (state holds all memory)."""
+    model = _model(plant, "cnn")
+    walker, simulator, first = _simulate(model, 0.15)
+    simulator.get_mutable_context().SetTimeStateAndParametersFrom(
+        walker.diagram.CreateDefaultContext())
+    walker.diagram.GetInputPort("command").FixValue(simulator.get_mutable_context(), COMMAND)
+    simulator.Initialize()
+    context = walker.actor.GetMyContextFromRoot(simulator.get_context())
+    second = []
+    for t in np.arange(0.0, 0.15 + 1e-9, model.spec.policy_period):
+        simulator.AdvanceTo(t + 1e-4)
+        second.append(walker.actor.get_output_port().Eval(context).copy())
+    np.testing.assert_array_equal(np.array(second), first)
+
+
+def test_plant_with_other_pd_gains_is_rejected(plant):
+    """A policy trained with one set of PD gains refuses a plant with others, naming the joint."""
+    builder = DiagramBuilder()
+    other = AddCassie(builder, CassieConfig(pd_gains={"left_knee": JointPdGains(480.0, 19.2)}))
+    with pytest.raises(CheckpointError, match="PD gains on 'left_knee' differ"):
+        WalkingPolicy(other.plant, _model(plant))
+    WalkingPolicy(other.plant, _model(plant), check_plant_gains=False)
+
+
+def test_policy_period_must_be_whole_plant_steps(plant):
+    """A policy period that is not a whole number of plant time steps is an error."""
+    with pytest.raises(CheckpointError, match="not a whole number of plant time steps"):
+        WalkingPolicy(plant, _model(plant, policy_period=0.03025))
+
+
+def test_non_finite_command_is_rejected(plant, tmp_path):
+    """A NaN command stops the simulation with an error that says the command is not finite."""
+    sidecar = save_policy(_model(plant), tmp_path / "tiny")
+    walker = MakeCassieWalker(None, policy_actor(sidecar))
+    simulator = Simulator(walker.diagram)
+    walker.diagram.GetInputPort("command").FixValue(simulator.get_mutable_context(),
+                                                    [np.nan, 0.0, 0.9, 0.0])
+    with pytest.raises(Exception, match="command is not finite"):
+        simulator.AdvanceTo(0.05)
