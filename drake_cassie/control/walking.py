@@ -93,11 +93,15 @@ class WalkingControllerConfig:
     centre_line_guard: float = 0.05
     max_step: float = 0.5
     swing_apex: float = 0.10
-    sagittal_feedback_scale: float = 0.8
+    sagittal_feedback_scale: float = 0.7
     stance_lookahead: float = 0.03  # s
     swing_lookahead: float = 0.015  # s, swing target evaluated this far ahead
     momentum_from_com_velocity: bool = False
     stance_damping_compensation: float = 0.0
+    # Share of the sole's tilt the stance foot motor corrects each period:
+    # 1 holds the sole flat (an ankle that resists the pendulum), lower
+    # values let the centre of pressure stay nearer the sole centre.
+    sole_level_gain: float = 0.5
     sagittal_speed_gain: float = 1.0  # L_des = m H (gain * vx_d + speed integral)
     # Slew-rate limits on the command the gait tracks: vx, vy (m/s^2),
     # z (m/s), yaw rate (rad/s^2).
@@ -105,13 +109,13 @@ class WalkingControllerConfig:
     lateral_feedback_scale: float = 1.0
     swing_end_depth: float = 0.01
     footstep_freeze: float = 0.75
-    speed_integral_gain: float = 0.5
+    speed_integral_gain: float = 1.0
     speed_integral_limit: float = 0.5  # m/s
     heading_correction_gain: float = 0.3
     heading_correction_limit: float = 0.1  # rad
     yaw_rate_damping: float = 0.1  # rad of pelvis-yaw target per rad/s of yaw rate
-    heading_error_limit: float = 0.25  # rad, desired heading kept this close to the pelvis
-    swing_yaw_limit: float = 0.3  # rad, sole heading target relative to pelvis
+    heading_error_limit: float = 0.15  # rad, desired heading kept this close to the pelvis
+    swing_yaw_limit: float = 0.15  # rad, sole heading target relative to pelvis
     fixed_point_heights: tuple[float, ...] = (0.80, 0.85, 0.90, 0.95, 1.00)
     launch_time: float = 0.4  # s of double support before the first step
     launch_shift: float = 0.05  # m, CoM moved toward the first stance foot
@@ -209,13 +213,6 @@ class WalkingController(LeafSystem):
             memory[8] = yaw
             for side in range(2):
                 memory[10 + 6 * side:16 + 6 * side] = q[self._ik[side].position_indices]
-        # Desired heading integrates the yaw-rate command.
-        # It is held within heading_error_limit of the pelvis heading, so a
-        # robot that turns slower than commanded does not wind up an error.
-        psi_d = wrap_angle(memory[8] + yaw_rate_d * cfg.policy_period)
-        psi_d = wrap_angle(yaw + np.clip(wrap_angle(psi_d - yaw), -cfg.heading_error_limit,
-                                         cfg.heading_error_limit))
-        memory[8] = psi_d
         com = plant.CalcCenterOfMassPositionInWorld(ctx)
         com_v = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
         soles = [plant.EvalBodyPoseInWorld(ctx, f).multiply(self._sole_center) for f in self._feet]
@@ -224,14 +221,6 @@ class WalkingController(LeafSystem):
             R = plant.EvalBodyPoseInWorld(ctx, f).rotation().matrix()
             d = R @ self._sole_direction
             soles_yaw.append(float(np.arctan2(d[1], d[0])))
-        # Plan in the frame of the desired heading: the pelvis yaw swings
-        # within each step, the desired heading does not.
-        c, s = np.cos(psi_d), np.sin(psi_d)
-        R_HW = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])  # world -> planning frame
-        v_H = R_HW @ com_v
-        memory[9] = np.clip(memory[9] + cfg.speed_integral_gain * (vx_d - v_H[0])
-                            * cfg.policy_period, -cfg.speed_integral_limit,
-                            cfg.speed_integral_limit)
 
         T = cfg.single_support + cfg.double_support
         t = context.get_time() - cfg.launch_time
@@ -245,6 +234,28 @@ class WalkingController(LeafSystem):
             memory[1] = step
             memory[2:5] = soles[swing]  # lift-off point
             memory[5:8] = soles[swing]
+
+        # Desired heading integrates the yaw-rate command. It is held within
+        # heading_error_limit of the stance sole's heading (the pelvis yaw
+        # swings within each step, a planted foot does not), so a robot that
+        # turns slower than commanded does not wind up an error.
+        if launching:
+            reference_yaw = wrap_angle(soles_yaw[0] + 0.5 * wrap_angle(soles_yaw[1] - soles_yaw[0]))
+        else:
+            reference_yaw = soles_yaw[stance]
+        psi_d = wrap_angle(memory[8] + yaw_rate_d * cfg.policy_period)
+        psi_d = wrap_angle(reference_yaw + np.clip(wrap_angle(psi_d - reference_yaw),
+                                                   -cfg.heading_error_limit,
+                                                   cfg.heading_error_limit))
+        memory[8] = psi_d
+        # Plan in the frame of the desired heading.
+        c, s = np.cos(psi_d), np.sin(psi_d)
+        R_HW = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])  # world -> planning frame
+        v_H = R_HW @ com_v
+        memory[9] = np.clip(memory[9] + cfg.speed_integral_gain * (vx_d - v_H[0])
+                            * cfg.policy_period, -cfg.speed_integral_limit,
+                            cfg.speed_integral_limit)
+
         in_single_support = tau < cfg.single_support and not launching
         p_WP = X_WP.translation()
         # The targets hold for a whole period: aim the stance legs at where
@@ -288,7 +299,9 @@ class WalkingController(LeafSystem):
             # configuration rather than the desired pelvis pose.
             ik.set_pelvis_and_springs(X_WP, q[self._spring_q[side]])
             measured = q[ik.position_indices]
-            angles[side][IK_JOINTS.index("foot")] = ik.level_sole_foot_angle(measured)
+            foot = IK_JOINTS.index("foot")
+            angles[side][foot] = measured[foot] + cfg.sole_level_gain * (
+                ik.level_sole_foot_angle(measured) - measured[foot])
 
         if in_single_support:
             # ALIP footstep for the swing leg.
@@ -352,8 +365,8 @@ class WalkingController(LeafSystem):
             else:
                 r = 2.0 * phase - 1.0
                 target[2] = z_apex + (z_end - z_apex) * r * r * (3.0 - 2.0 * r)
-            yaw_swing = yaw + np.clip(wrap_angle(psi_d - yaw), -cfg.swing_yaw_limit,
-                                      cfg.swing_yaw_limit)
+            yaw_swing = yaw + np.clip(wrap_angle(psi_d + 0.5 * yaw_rate_d * T - yaw),
+                                      -cfg.swing_yaw_limit, cfg.swing_yaw_limit)
             ik = self._ik[swing]
             ik.set_pelvis_and_springs(X_WP, q[self._spring_q[swing]])
             angles[swing] = ik.solve(target, yaw_swing, angles[swing]).angles
