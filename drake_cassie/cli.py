@@ -3,6 +3,8 @@
 Verbs:
   main             the main job on the shipped defaults (see README)
   stand            Cassie stands (drake_cassie.experiments.stand)
+  evaluate-walking falls and tracking of a walking actor
+  navigate         MPC-DCBF navigation on the identified surrogate
   export-diagrams  write diagrams/*.dot and *.svg
 """
 
@@ -14,6 +16,8 @@ import sys
 
 VERBS = {
     "stand": "drake_cassie.experiments.stand",
+    "evaluate-walking": "drake_cassie.experiments.evaluate_walking",
+    "navigate": "drake_cassie.experiments.navigate",
     "export-diagrams": "drake_cassie.experiments.export_diagrams",
 }
 

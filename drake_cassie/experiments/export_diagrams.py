@@ -33,9 +33,28 @@ def write_diagram(diagram: Diagram, stem: Path, *, max_depth: int = 1) -> tuple[
 
 
 def diagram_builders():
-    """Name -> zero-argument function returning a Diagram, for every shipped diagram."""
-    from drake_cassie.diagrams import MakeStandingDiagram
-    return {"cassie_standing": lambda: MakeStandingDiagram().diagram}
+    """Name -> (zero-argument function returning a Diagram, max depth), per shipped diagram."""
+    import numpy as np
+
+    from drake_cassie.control.walking import WalkingController, walking_cassie_config
+    from drake_cassie.diagrams import MakeCassieWalker, MakeStandingDiagram
+    from drake_cassie.navigation.diagram import MakeNavigationDiagram, NavigationConfig
+    from drake_cassie.navigation.scenario import PAPER_ARCH_SCENARIO_FILE, load_scenario
+    from drake_cassie.sysid.model import load_paper_cnn_model
+
+    def navigation():
+        return MakeNavigationDiagram(load_scenario(PAPER_ARCH_SCENARIO_FILE),
+                                     load_paper_cnn_model(), NavigationConfig(log_signals=False),
+                                     generator=np.random.default_rng(0))
+
+    return {
+        "cassie_standing": (lambda: MakeStandingDiagram().diagram, 1),
+        "cassie_walking_expert": (lambda: MakeCassieWalker(
+            walking_cassie_config(), WalkingController, name="cassie_walking_expert",
+            actor_name="walking_controller").diagram, 1),
+        "navigation": (navigation, 1),
+        "navigation_detailed": (navigation, 2),
+    }
 
 
 def main(argv=None):
@@ -43,8 +62,8 @@ def main(argv=None):
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--output", type=Path, default=DIAGRAMS_DIR)
     args = parser.parse_args(argv)
-    for name, build in diagram_builders().items():
-        for path in write_diagram(build(), args.output / name):
+    for name, (build, depth) in diagram_builders().items():
+        for path in write_diagram(build(), args.output / name, max_depth=depth):
             print(f"wrote {path}")
 
 

@@ -23,8 +23,6 @@ Example (one core, as the timing target is stated):
 import argparse
 import json
 import os
-import shutil
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -249,19 +247,13 @@ def plot_runs(scenario, summaries, logs_list, filename: Path, safety_buffer: flo
 
 
 def write_diagram_pictures(scenario, model, directory: Path) -> list[Path]:
-    """diagrams/navigation.dot (+ .svg if graphviz ``dot`` is installed), two depths."""
+    """diagrams/navigation.dot and navigation_detailed.dot (+ .svg), depths 1 and 2."""
+    from drake_cassie.experiments.export_diagrams import write_diagram
     diagram = MakeNavigationDiagram(scenario, model, NavigationConfig(log_signals=False),
                                     generator=np.random.default_rng(0))
     written = []
-    directory.mkdir(parents=True, exist_ok=True)
     for suffix, depth in (("", 1), ("_detailed", 2)):
-        dot_file = directory / f"navigation{suffix}.dot"
-        dot_file.write_text(diagram.GetGraphvizString(max_depth=depth))
-        written.append(dot_file)
-        if shutil.which("dot"):
-            svg_file = dot_file.with_suffix(".svg")
-            subprocess.run(["dot", "-Tsvg", str(dot_file), "-o", str(svg_file)], check=True)
-            written.append(svg_file)
+        written += write_diagram(diagram, directory / f"navigation{suffix}", max_depth=depth)
     return written
 
 

@@ -1,0 +1,73 @@
+"""The model-based walking controller: walks, turns, crouches, clips, rejects NaN."""
+
+import logging
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_cassie.control.walking import WalkingController, walking_cassie_config
+from drake_cassie.experiments.walking_runs import run_walking
+from drake_cassie.robot.cassie_plant import AddCassie
+
+
+def constant(command, duration):
+    return np.array([0.0, duration]), np.array([command, command])
+
+
+@pytest.fixture(scope="module")
+def controller():
+    builder = DiagramBuilder()
+    cassie = AddCassie(builder, walking_cassie_config())
+    return WalkingController(cassie.plant)
+
+
+@pytest.mark.slow
+def test_short_walk_forward_stays_upright():
+    """Commanded 0.5 m/s for 4 s: no fall, the pelvis moves forward more than 0.8 m."""
+    run = run_walking("expert", *constant([0.5, 0.0, 0.95, 0.0], 4.0))
+    assert run.fell_at is None, run.fall_reason
+    assert run.pose_world[-1, 0] - run.pose_world[0, 0] > 0.8
+    assert abs(run.pose_world[-1, 1]) < 0.3
+
+
+@pytest.mark.slow
+def test_turning_changes_heading_with_the_commanded_sign():
+    """Yaw-rate command +0.4 rad/s for 4 s turns the pelvis left by more than 0.7 rad."""
+    run = run_walking("expert", *constant([0.0, 0.0, 0.95, 0.4], 4.0))
+    assert run.fell_at is None, run.fall_reason
+    heading = np.unwrap(run.pose_world[:, 2])
+    assert heading[-1] - heading[0] > 0.7
+
+
+@pytest.mark.slow
+def test_lower_height_command_lowers_the_pelvis():
+    """Height command 0.82 m: after 3 s the pelvis is within 2 cm of it, walking in place."""
+    run = run_walking("expert", *constant([0.0, 0.0, 0.82, 0.0], 3.0))
+    assert run.fell_at is None, run.fall_reason
+    settled = run.time > 2.0
+    assert abs(run.measured_outputs[settled, 2].mean() - 0.82) < 0.02
+
+
+@pytest.mark.slow
+def test_fall_detection_fires_on_a_large_push():
+    """A 600 N sideways shove at the pelvis makes Cassie fall and the run stops early."""
+    run = run_walking("expert", *constant([0.0, 0.0, 0.95, 0.0], 4.0),
+                      push=([0.0, 600.0, 0.0], 1.0, 0.3))
+    assert run.fell_at is not None and run.fell_at < 4.0
+    assert run.fall_reason
+    assert run.time[-1] <= run.fell_at + 0.011
+
+
+def test_out_of_range_command_is_clipped_with_a_warning(controller, caplog):
+    """vx = 2 m/s is clipped to the box's 1.0 m/s and a warning names the channel."""
+    with caplog.at_level(logging.WARNING):
+        clipped = controller.clip_command([2.0, 0.0, 0.9, 0.0])
+    assert clipped[0] == pytest.approx(1.0)
+    assert "vx_desired" in caplog.text
+
+
+def test_nan_command_is_rejected(controller):
+    """A NaN in the command raises a ValueError that says so."""
+    with pytest.raises(ValueError, match="finite"):
+        controller.clip_command([0.0, np.nan, 0.9, 0.0])
