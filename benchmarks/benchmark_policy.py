@@ -9,12 +9,15 @@ weights, times on one thread:
            (read ports, state features, observation, network, history
            shift), through ``EvalUniquePeriodicDiscreteUpdate``;
   network: the torch forward pass alone (``WalkingPolicy.infer``).
-Prints the median and 95th percentile in microseconds.
+Prints the median, 95th percentile and minimum in microseconds, and the
+load average (the machine may be shared: the minimum is the closest to an
+idle core).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -27,12 +30,12 @@ from drake_cassie.robot.cassie_plant import AddCassie
 TARGET_US = 200.0
 
 
-def _percentiles(samples: list[float]) -> tuple[float, float]:
+def _percentiles(samples: list[float]) -> tuple[float, float, float]:
     us = np.asarray(samples) * 1e6
-    return float(np.median(us)), float(np.percentile(us, 95))
+    return float(np.median(us)), float(np.percentile(us, 95)), float(np.min(us))
 
 
-def time_policy(architecture: str, calls: int) -> dict[str, tuple[float, float]]:
+def time_policy(architecture: str, calls: int) -> dict[str, tuple[float, float, float]]:
     builder = DiagramBuilder()
     cassie = AddCassie(builder)
     plant = cassie.plant
@@ -63,11 +66,13 @@ def main(argv=None) -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--calls", type=int, default=2000)
     args = parser.parse_args(argv)
-    print(f"{'architecture':>12} {'part':>8} {'median [us]':>11} {'p95 [us]':>9}  "
-          f"target < {TARGET_US:.0f} us")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; "
+          f"target < {TARGET_US:.0f} us per update")
+    print(f"{'architecture':>12} {'part':>8} {'median [us]':>11} {'p95 [us]':>9} {'min [us]':>9}")
     for architecture in ("mlp", "cnn"):
-        for part, (median, p95) in time_policy(architecture, args.calls).items():
-            print(f"{architecture:>12} {part:>8} {median:11.1f} {p95:9.1f}", flush=True)
+        for part, (median, p95, best) in time_policy(architecture, args.calls).items():
+            print(f"{architecture:>12} {part:>8} {median:11.1f} {p95:9.1f} {best:9.1f}",
+                  flush=True)
 
 
 if __name__ == "__main__":

@@ -222,6 +222,7 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
 
     own_collector = collector is None
     collector = collector or RolloutCollector(config.num_workers)
+    finished = False
     try:
         for iteration in range(completed, config.iterations):
             start = time.perf_counter()
@@ -261,11 +262,12 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
                 if old != state_path:
                     old.unlink()
             if progress:
-                print(_format_record(records[-1]), flush=True)
+                print(format_record(records[-1]), flush=True)
             driver = checkpoint
+        finished = True
     finally:
         if own_collector:
-            collector.close()
+            collector.close() if finished else collector.terminate()
     return records
 
 
@@ -288,7 +290,7 @@ def _record(iteration: int, rollouts: list[RolloutData], dataset: Dataset, loss:
         checkpoint=str(checkpoint))
 
 
-def _format_record(r: IterationRecord) -> str:
+def format_record(r: IterationRecord) -> str:
     rms = "-" if r.on_policy_action_rms is None else f"{r.on_policy_action_rms:.4f} rad"
     return (f"iteration {r.iteration} ({r.driver} drove): {r.rollouts} rollouts, {r.falls} fell, "
             f"{r.new_samples} new / {r.total_samples} samples, loss {r.train_loss:.4f}, "

@@ -50,6 +50,21 @@ def make_expert(name: str, plant: MultibodyPlant, policy_period: float) -> LeafS
     return expert
 
 
+def expert_pd_gains(name: str) -> dict | None:
+    """The joint PD gains an expert acts through, or None for the plant's defaults.
+
+    The walking expert's come from ``drake_cassie.control.walking.walking_pd_gains``
+    (None if that module is not there; ``make_expert`` then says why).
+    """
+    if name != "walking":
+        return None
+    try:
+        from drake_cassie.control.walking import walking_pd_gains
+    except ImportError:
+        return None
+    return walking_pd_gains()
+
+
 def check_actor(actor: LeafSystem, plant: MultibodyPlant, policy_period: float, *,
                 name: str = "actor") -> None:
     """Raise ExpertError unless ``actor`` has the actor ports and ticks every ``policy_period``."""

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import multiprocessing
+import os
 import time
 from typing import Iterable
 
@@ -47,6 +48,8 @@ from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig
 from drake_cassie.robot.fall_detection import FallMonitor
 
 MP_START_METHOD = "spawn"
+SINGLE_THREAD_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                             "MKL_NUM_THREADS": "1"}
 
 
 class ActionNoise(LeafSystem):
@@ -269,12 +272,20 @@ class RolloutCollector:
     def __enter__(self) -> "RolloutCollector":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        self.terminate() if exc_type is not None else self.close()
 
     def close(self) -> None:
+        """Let the workers finish and stop them."""
         if self._pool is not None:
             self._pool.close()
+            self._pool.join()
+            self._pool = None
+
+    def terminate(self) -> None:
+        """Stop the workers now (after an error or an interrupt)."""
+        if self._pool is not None:
+            self._pool.terminate()
             self._pool.join()
             self._pool = None
 
@@ -286,7 +297,18 @@ class RolloutCollector:
         else:
             if self._pool is None:
                 context = multiprocessing.get_context(MP_START_METHOD)
-                self._pool = context.Pool(self.num_workers, initializer=_worker_initializer)
+                # One thread per worker: workers are the parallelism.
+                saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENVIRONMENT}
+                os.environ.update(SINGLE_THREAD_ENVIRONMENT)
+                try:
+                    self._pool = context.Pool(self.num_workers,
+                                              initializer=_worker_initializer)
+                finally:
+                    for key, value in saved.items():
+                        if value is None:
+                            os.environ.pop(key, None)
+                        else:
+                            os.environ[key] = value
             results = self._pool.imap_unordered(run_rollout, tasks)
         collected = list(progress(results, len(tasks)))
         order = {(t.iteration, t.index): i for i, t in enumerate(tasks)}

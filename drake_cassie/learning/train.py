@@ -20,7 +20,9 @@ where it stopped; a larger ``--iterations`` continues a finished one.
 ``--config`` reads a JSON TrainingConfig (any subset of its fields, e.g.
 ``{"cassie": {"pd_gains": {...}}}``); flags given on the command line
 override it. The command box defaults to heights 0.85-1.0 m at rest for
-``standing`` and to the walking prototype's range for ``walking``.
+``standing`` and to the walking prototype's range for ``walking``; the
+plant's PD gains to its defaults for ``standing`` and to the walking
+controller's ``walking_pd_gains()`` for ``walking``.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from pathlib import Path
 
 from drake_cassie.learning.config import (EXPERTS, TrainingConfig, config_from_dict,
                                           default_command_box)
-from drake_cassie.learning.experts import ExpertError
+from drake_cassie.learning.experts import ExpertError, expert_pd_gains
 from drake_cassie.policy.networks import ARCHITECTURES
 
 # flag -> TrainingConfig attribute path
@@ -78,7 +80,8 @@ def _parser() -> argparse.ArgumentParser:
         parser.add_argument(f"--{flag}", type=kind, help=f"default {default}{units}")
     parser.add_argument("--command-low", type=float, nargs=4, metavar=("VX", "VY", "Z", "YAW"))
     parser.add_argument("--command-high", type=float, nargs=4, metavar=("VX", "VY", "Z", "YAW"))
-    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress bars (a summary is printed at the end)")
     return parser
 
 
@@ -99,6 +102,10 @@ def parse_config(argv=None) -> tuple[TrainingConfig, Path, bool]:
         for parent in parents:
             target = getattr(target, parent)
         setattr(target, leaf, list(value) if isinstance(value, list) else value)
+    if "pd_gains" not in data.get("cassie", {}):
+        gains = expert_pd_gains(config.expert)
+        if gains is not None:
+            config.cassie.pd_gains = gains
     if "command_box" not in data:
         box = default_command_box(config.expert)
         config.command_box.low = args.command_low or box.low
@@ -108,15 +115,17 @@ def parse_config(argv=None) -> tuple[TrainingConfig, Path, bool]:
 
 def main(argv=None) -> int:
     config, run_dir, progress = parse_config(argv)
-    from drake_cassie.learning.dagger import run_training
+    from drake_cassie.learning.dagger import format_record, run_training
     try:
         records = run_training(config, run_dir, progress=progress)
     except (ExpertError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    if not progress:  # otherwise each iteration printed its line as it ended
+        for record in records:
+            print(format_record(record))
     if records:
-        last = records[-1]
-        print(f"{run_dir}: {len(records)} iterations done, {last.total_samples} samples; "
+        print(f"{run_dir}: {len(records)} iterations done, {records[-1].total_samples} samples; "
               f"latest policy {run_dir / 'policy.json'}")
     return 0
 

@@ -162,3 +162,45 @@ class PolicyNetwork(nn.Module):
         """Raw observation (and encoder history) -> motor position targets (rad)."""
         obs, hist = self.normalize_inputs(observation, history)
         return self.action_mean + self.action_std * self.forward_normalized(obs, hist)
+
+
+class SingleSampleInference:
+    """The network's arithmetic for one observation, with weights laid out for it.
+
+    A snapshot (taken at construction) of the weights and normalisation of a
+    :class:`PolicyNetwork`: linear layers as ``x @ W^T`` with W^T stored
+    contiguous, convolutions as unfold + matrix product. For one sample this
+    costs about half of ``PolicyNetwork.forward`` (batch-1 ``F.linear`` and
+    ``conv1d`` spend most of their time in dispatch and layout); the result
+    is the same to float32 rounding. Call under ``torch.inference_mode()``.
+    """
+
+    def __init__(self, network: PolicyNetwork):
+        with torch.no_grad():
+            copy = lambda t: t.detach().clone().contiguous()
+            self._observation_mean = copy(network.observation_mean)
+            self._observation_std = copy(network.observation_std)
+            self._pair_mean, self._pair_std = copy(network.pair_mean), copy(network.pair_std)
+            self._action_mean = copy(network.action_mean)
+            self._action_std = copy(network.action_std)
+            self._linears = [(copy(layer.weight.t()), copy(layer.bias))
+                             for layer in network._linears]
+            self._convolutions = [
+                (copy(conv.weight.reshape(conv.out_channels, -1).t()), copy(conv.bias),
+                 conv.kernel_size[0], conv.stride[0]) for conv in network._convolutions]
+
+    def __call__(self, observation: torch.Tensor,
+                 history: torch.Tensor | None = None) -> torch.Tensor:
+        """Raw observation (obs,) [and encoder history (L, 44)] -> targets (10,)."""
+        x = ((observation - self._observation_mean) / self._observation_std)[None]
+        if self._convolutions:
+            h = ((history - self._pair_mean) / self._pair_std).t()  # (channels, time)
+            for weight_t, bias, kernel, stride in self._convolutions:
+                columns = h.unfold(1, kernel, stride).transpose(0, 1).reshape(
+                    -1, weight_t.shape[0])  # (time out, channels * kernel)
+                h = torch.tanh(torch.addmm(bias, columns, weight_t)).t()
+            x = torch.cat([x, h.reshape(1, -1)], dim=1)
+        *hidden, (weight_t, bias) = self._linears
+        for w, b in hidden:
+            x = torch.tanh(torch.addmm(b, x, w))
+        return self._action_mean + self._action_std * torch.addmm(bias, x, weight_t)[0]

@@ -20,7 +20,10 @@ a Simulator run is reproducible, and re-initialising the context
 Inference is deterministic: the network is in eval mode, runs under
 ``torch.inference_mode()`` (no autograd) on one thread
 (``torch.set_num_threads(1)``, process-wide, set at construction and
-checked every tick).
+checked every tick), through
+:class:`~drake_cassie.policy.networks.SingleSampleInference`, a snapshot of
+the weights taken at construction (train the network, then build the
+system).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from pydrake.systems.framework import Context, LeafSystem
 
 from drake_cassie import names
 from drake_cassie.policy.checkpoint import CheckpointError, PolicyModel, load_policy, plant_pd_gains
+from drake_cassie.policy.networks import SingleSampleInference
 from drake_cassie.policy.observation import (PAIR_SIZE, StateFeatureExtractor, flat_observation,
                                              gait_clock, initial_history, push_history,
                                              wrap_angle)
@@ -74,6 +78,7 @@ class WalkingPolicy(LeafSystem):
                         f"the plant's PD gains on '{joint}' differ from the policy's: expected "
                         f"[kp, kd] = {spec.pd_gains[joint]}, received {received[joint]}")
         torch.set_num_threads(1)
+        self._inference = SingleSampleInference(self._network)
         self._features = StateFeatureExtractor(plant)
         self._nominal = np.asarray(spec.nominal_motor_positions, dtype=float)
         self._gait_period = spec.observation.gait_period
@@ -117,15 +122,15 @@ class WalkingPolicy(LeafSystem):
         if torch.get_num_threads() != 1:
             torch.set_num_threads(1)
         with torch.inference_mode():
-            obs = torch.from_numpy(observation.astype(np.float32))[None]
+            obs = torch.from_numpy(observation.astype(np.float32))
             hist = None
             if self._network.uses_encoder:
-                hist = torch.from_numpy(encoder_history.astype(np.float32))[None]
-            return self._network(obs, hist)[0].numpy().astype(float)
+                hist = torch.from_numpy(encoder_history.astype(np.float32))
+            return self._inference(obs, hist).numpy().astype(float)
 
     def _update(self, context, discrete_state):
         command = self._command_port.Eval(context)
-        if not np.all(np.isfinite(command)):
+        if not np.isfinite(command).all():
             raise ValueError(f"WalkingPolicy: command is not finite: {command}")
         x = self._state_port.Eval(context)
         state = self._features(x)
@@ -143,7 +148,7 @@ class WalkingPolicy(LeafSystem):
         observation = flat_observation(command, heading_error, clock, state, history,
                                        self._history_length)
         targets = self.infer(observation, history[:self._encoder_length])
-        if not np.all(np.isfinite(targets)):
+        if not np.isfinite(targets).all():
             raise ValueError(f"WalkingPolicy: the network returned non-finite targets {targets} "
                              f"at t = {context.get_time():.3f} s")
         discrete_state.get_mutable_vector(self._targets_index).SetFromVector(targets)

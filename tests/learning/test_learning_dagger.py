@@ -147,6 +147,8 @@ def test_cli_overrides_a_config_file(tmp_path):
     assert not progress and run_dir == tmp_path / "r"
     walking, _, _ = train.parse_config(["--run-dir", "r", "--expert", "walking"])
     assert walking.command_box.high[0] == 1.0  # the walking command box
+    walking_module = pytest.importorskip("drake_cassie.control.walking")
+    assert walking.cassie.pd_gains == walking_module.walking_pd_gains()  # its PD gains
 
 
 def test_cli_reports_a_missing_walking_expert(tmp_path, monkeypatch, capsys):
