@@ -37,7 +37,8 @@ class CommandBox:
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (len(names.COMMAND_CHANNELS),) or not np.all(np.isfinite(value)):
                 raise ValueError(f"CommandBox.{name} needs {len(names.COMMAND_CHANNELS)} finite "
-                                 f"values {list(names.COMMAND_CHANNELS)}; got {getattr(self, name)}")
+                                 f"values {list(names.COMMAND_CHANNELS)}; "
+                                 f"got {getattr(self, name)}")
         if np.any(np.asarray(self.low) > np.asarray(self.high)):
             raise ValueError(f"CommandBox.low must be <= high; got low {self.low}, "
                              f"high {self.high}")

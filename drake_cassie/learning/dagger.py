@@ -137,7 +137,8 @@ def rollout_tasks(config: TrainingConfig, iteration: int,
 
 def fit(model: PolicyModel, optimizer: torch.optim.Optimizer, arrays: TrainingArrays,
         config: TrainingConfig, iteration: int, *, progress: bool = True) -> float:
-    """``config.gradient_steps`` Adam steps of MSE on normalised targets; mean loss of the last 10 %."""
+    """``config.gradient_steps`` Adam steps of MSE on normalised targets; returns the mean
+    loss of the last 10 % of them."""
     network = model.network
     rng = np.random.default_rng([config.seed, iteration, TRAINING_SEED_STREAM])
     torch.manual_seed(int(rng.integers(2**31)))

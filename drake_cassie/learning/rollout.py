@@ -35,16 +35,18 @@ from typing import Iterable
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Adder, LogVectorOutput, TrajectorySource, ZeroOrderHold
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import (Adder, LogVectorOutput, TrajectorySource, VectorLogSink,
+                                        ZeroOrderHold)
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_cassie import names
 from drake_cassie.diagrams import AddMotorTargetsToCassie
 from drake_cassie.learning.experts import make_expert
 from drake_cassie.policy.checkpoint import load_policy
 from drake_cassie.policy.observation import ACTION_SIZE
 from drake_cassie.policy.walking_policy import WalkingPolicy
-from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig
+from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig, CassieHandles
 from drake_cassie.robot.fall_detection import FallMonitor
 
 MP_START_METHOD = "spawn"
@@ -161,11 +163,13 @@ def command_trajectory(times: np.ndarray, values: np.ndarray) -> PiecewisePolyno
 
 @dataclasses.dataclass
 class RolloutDiagram:
-    diagram: object
-    cassie: object
+    """A rollout's diagram, its parts, and the per-tick loggers (keyed like RolloutData)."""
+
+    diagram: Diagram
+    cassie: CassieHandles
     expert: LeafSystem
     driver: LeafSystem
-    loggers: dict
+    loggers: dict[str, VectorLogSink]
 
 
 def MakeRolloutDiagram(task: RolloutTask) -> RolloutDiagram:
@@ -223,7 +227,7 @@ def run_rollout(task: RolloutTask) -> RolloutData:
     root = simulator.get_mutable_context()
     plant = built.cassie.plant
     plant_context = plant.GetMyContextFromRoot(root)
-    pelvis = plant.GetBodyByName("pelvis")
+    pelvis = plant.GetBodyByName(names.PELVIS_BODY)
     v = plant.GetVelocities(plant_context)
     linear = pelvis.floating_velocities_start_in_v() + 3  # v_WP_W follows w_WP_W
     v[linear:linear + 3] = task.initial_pelvis_velocity
@@ -290,7 +294,7 @@ class RolloutCollector:
             self._pool = None
 
     def run(self, tasks: list[RolloutTask], *, progress=None) -> list[RolloutData]:
-        """Run ``tasks``; returns their data in task order. ``progress`` wraps the result iterator."""
+        """Run ``tasks``; their data in task order. ``progress(iterator, total)`` wraps results."""
         progress = progress or (lambda iterable, total: iterable)
         if self.num_workers <= 1:
             results: Iterable[RolloutData] = map(run_rollout, tasks)

@@ -99,7 +99,8 @@ def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
     """
     network = network or NetworkConfig(architecture=architecture)
     if observation is None:
-        encoder = int(ENCODER_HISTORY_DURATION / policy_period + 1e-9) if network.architecture == "cnn" else 0
+        encoder = (int(ENCODER_HISTORY_DURATION / policy_period + 1e-9)
+                   if network.architecture == "cnn" else 0)
         observation = ObservationConfig(gait_period=gait_period, encoder_history_length=encoder)
     nominal = nominal_motor_positions(plant)
     return PolicySpec(network=network, observation=observation,

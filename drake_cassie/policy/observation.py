@@ -18,7 +18,8 @@ with n = ``ObservationConfig.history_length`` (4 in the paper) and
 * ``gait_clock`` (2): [sin, cos](2 pi t_k / gait_period), a time-based phase
   (-), gait period 0.8 s by default;
 * s_k, the robot state (34), only what Cassie's own sensors and state
-  estimator give, and yaw-invariant (the heading never enters):
+  estimator give (pelvis height and horizontal position are not in it),
+  and yaw-invariant:
 
     ========================================  ====  =======  ======================
     field                                     size  units    expressed in
@@ -49,7 +50,15 @@ first state and the nominal standing posture (the model's home keyframe,
 history in discrete state; training rebuilds the same windows from logged
 ticks with :func:`gather_history`, and a test checks the two agree.
 
-Normalisation: every per-tick field has a mean and std (training data);
+Actions a are the 10 motor position targets (rad). The network outputs
+them normalised: targets = mean_a + std_a * y, i.e. a scaled residual
+around the mean posture of the training data (before any data, around the
+nominal posture with a 0.1 rad scale).
+
+Normalisation: every per-tick field and the action have a mean and std from
+the training data, the std floored per field (``ObservationField.min_std``:
+e.g. 0.05 rad for motor angles, 0.5 rad/s for motor speeds) so a channel an
+expert holds nearly still cannot turn small deviations into large inputs;
 history pairs reuse the state and action statistics.
 """
 

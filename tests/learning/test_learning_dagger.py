@@ -33,8 +33,7 @@ def _sha(path):
 
 @pytest.mark.slow
 def test_one_dagger_iteration_runs_end_to_end_and_resumes(tmp_path):
-    """BC, then one DAgger iteration resumed from the run directory (2 worker processes), then an
-    interrupted DAgger iteration redone: the redone data and weights equal the first ones."""
+    """BC, one DAgger iteration resumed (2 workers), an interrupted iteration redone identically."""
     run = tmp_path / "run"
     records = run_training(TOY, run, progress=False)
     assert [r.driver for r in records] == ["expert"]
@@ -110,9 +109,8 @@ def _stand(model, duration=3.0):
 
 @pytest.mark.slow
 def test_behaviour_cloned_standing_policy_stands(tmp_path):
-    """A network cloned from 3 noisy 3 s demonstrations of the standing expert holds Cassie 3 s
-    (pelvis above 0.8 m and within 3 cm of 0.9 m at the end, tilt below 5 deg), tracking the
-    expert within 0.01 rad RMS on its own trajectory; the same network untrained falls."""
+    """A clone of 3 noisy 3 s standing demos stands 3 s (z > 0.8 m, tilt < 5 deg); untrained: falls."""
+    # Also: on its own trajectory it tracks the expert within 0.01 rad RMS.
     config = dataclasses.replace(
         TOY, expert_rollouts=3, rollout_duration=3.0, command_hold=3.0,
         command_box=CommandBox([0, 0, 0.9, 0], [0, 0, 0.9, 0]), gradient_steps=500,

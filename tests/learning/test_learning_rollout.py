@@ -54,7 +54,7 @@ def test_offline_observations_reproduce_the_online_targets(plant, random_policy)
 
 
 def test_expert_rollout_applies_the_drawn_noise_and_repeats_exactly():
-    """Applied minus expert targets is the drawn noise at each tick; a rerun gives the same arrays."""
+    """Applied minus expert targets is the drawn noise at each tick; a rerun repeats exactly."""
     task = rollout_tasks(CONFIG, 0, None)[0]
     first, second = run_rollout(task), run_rollout(task)
     assert first.driver == "expert" and first.num_samples == 20

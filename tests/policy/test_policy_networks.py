@@ -46,7 +46,7 @@ def test_inconsistent_network_config_is_rejected(config, observation, message):
 
 @pytest.mark.parametrize("shape", [MLP, CNN], ids=["mlp", "cnn"])
 def test_single_sample_inference_matches_the_module(shape):
-    """The policy's one-sample path gives the module's targets to 1e-5 rad, normalisation included."""
+    """The one-sample path gives the module's targets to 1e-5 rad, normalisation included."""
     torch.manual_seed(0)
     network = PolicyNetwork(*shape)
     rng = np.random.default_rng(0)

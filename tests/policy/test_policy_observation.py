@@ -35,7 +35,7 @@ def _state(plant, roll, pitch, yaw, w_WP_P, v_WP_H, joint_angle=0.0):
 
 
 def test_state_features_recover_pose_and_velocities_in_their_frames(plant):
-    """Roll/pitch come back from the heading-frame quaternion; w in P and v in H come back exactly."""
+    """Roll/pitch come back from the heading-frame quaternion; w in P and v in H exactly."""
     w_P, v_H = [0.3, -0.1, 0.7], [0.5, 0.2, -0.1]
     s = StateFeatureExtractor(plant)(_state(plant, 0.1, -0.2, 2.5, w_P, v_H))
     assert s.shape == (STATE_SIZE,)
@@ -92,7 +92,7 @@ def test_history_shifts_newest_first_and_drops_the_oldest():
 
 
 def test_offline_windows_equal_the_online_buffer():
-    """gather_history rebuilds, for two concatenated rollouts, the buffers push_history keeps online."""
+    """gather_history rebuilds, over two rollouts, the buffers push_history keeps online."""
     rng = np.random.default_rng(1)
     lengths, length, nominal = (7, 5), 6, rng.normal(size=10)
     states, actions = rng.normal(size=(12, STATE_SIZE)), rng.normal(size=(12, 10))

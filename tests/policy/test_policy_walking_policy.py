@@ -57,7 +57,7 @@ def test_random_policy_runs_in_a_walker_diagram(plant, architecture):
 
 
 def test_history_in_state_shifts_one_pair_per_tick(plant):
-    """After each tick, row 0 of the history is [s_k, a_k] (a_k = the output) and the rest moved down."""
+    """After each tick, history row 0 is [s_k, a_k] (a_k: the output), the rest moved down one."""
     buffers = []
     _, _, outputs = _simulate(_model(plant), 0.24,
                               on_tick=lambda p, c: buffers.append(p.history(c).copy()))
