@@ -28,6 +28,7 @@ system).
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -130,7 +131,7 @@ class WalkingPolicy(LeafSystem):
 
     def _update(self, context, discrete_state):
         command = self._command_port.Eval(context)
-        if not np.isfinite(command).all():
+        if not math.isfinite(command.sum()):  # any NaN or inf makes the sum non-finite
             raise ValueError(f"WalkingPolicy: command is not finite: {command}")
         x = self._state_port.Eval(context)
         state = self._features(x)
@@ -148,7 +149,7 @@ class WalkingPolicy(LeafSystem):
         observation = flat_observation(command, heading_error, clock, state, history,
                                        self._history_length)
         targets = self.infer(observation, history[:self._encoder_length])
-        if not np.isfinite(targets).all():
+        if not math.isfinite(targets.sum()):
             raise ValueError(f"WalkingPolicy: the network returned non-finite targets {targets} "
                              f"at t = {context.get_time():.3f} s")
         discrete_state.get_mutable_vector(self._targets_index).SetFromVector(targets)
