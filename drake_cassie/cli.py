@@ -5,6 +5,8 @@ Verbs:
   stand            Cassie stands (drake_cassie.experiments.stand)
   evaluate-walking falls and tracking of a walking actor
   navigate         MPC-DCBF navigation on the identified surrogate
+  identify         identify the closed loop of a walking actor (transfer functions)
+  train-policy     behaviour cloning + DAgger of a walking policy from an expert
   export-diagrams  write diagrams/*.dot and *.svg
 """
 
@@ -18,6 +20,8 @@ VERBS = {
     "stand": "drake_cassie.experiments.stand",
     "evaluate-walking": "drake_cassie.experiments.evaluate_walking",
     "navigate": "drake_cassie.experiments.navigate",
+    "identify": "drake_cassie.experiments.identify",
+    "train-policy": "drake_cassie.learning.train",
     "export-diagrams": "drake_cassie.experiments.export_diagrams",
 }
 

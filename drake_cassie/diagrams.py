@@ -17,7 +17,6 @@ order) sent to the plant's joint PD with zero desired velocity.
   controller with a constant command.
 """
 
-from __future__ import annotations
 
 import dataclasses
 from typing import Callable

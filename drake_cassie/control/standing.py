@@ -22,7 +22,6 @@ away from the equilibrium is brought back over the feet. It runs as a periodic d
 update at ``control_period``; its outputs are held in discrete state.
 """
 
-from __future__ import annotations
 
 import dataclasses
 
@@ -51,7 +50,8 @@ class StandingControllerConfig:
     """
 
     control_period: float = 0.01
-    heights: tuple[float, ...] = (0.80, 0.85, 0.90, 0.95, 1.00, 1.02)
+    heights: list[float] = dataclasses.field(
+        default_factory=lambda: [0.80, 0.85, 0.90, 0.95, 1.00, 1.02])
     com_position_gain: float = -2.0
     com_velocity_gain: float = -0.2
 

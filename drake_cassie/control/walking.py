@@ -37,10 +37,10 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
   (:mod:`drake_cassie.control.leg_kinematics`).
 """
 
-from __future__ import annotations
 
 import dataclasses
 import logging
+import time
 
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
@@ -105,7 +105,8 @@ class WalkingControllerConfig:
     sagittal_speed_gain: float = 1.0  # L_des = m H (gain * vx_d + speed integral)
     # Slew-rate limits on the command the gait tracks: vx, vy (m/s^2),
     # z (m/s), yaw rate (rad/s^2).
-    command_slew_limits: tuple[float, float, float, float] = (1.0, 0.6, 0.3, 1.5)
+    command_slew_limits: list[float] = dataclasses.field(
+        default_factory=lambda: [1.0, 0.6, 0.3, 1.5])
     lateral_feedback_scale: float = 1.0
     swing_end_depth: float = 0.01
     footstep_freeze: float = 0.75
@@ -116,7 +117,8 @@ class WalkingControllerConfig:
     yaw_rate_damping: float = 0.1  # rad of pelvis-yaw target per rad/s of yaw rate
     heading_error_limit: float = 0.15  # rad, desired heading kept this close to the pelvis
     swing_yaw_limit: float = 0.15  # rad, sole heading target relative to pelvis
-    fixed_point_heights: tuple[float, ...] = (0.80, 0.85, 0.90, 0.95, 1.00)
+    fixed_point_heights: list[float] = dataclasses.field(
+        default_factory=lambda: [0.80, 0.85, 0.90, 0.95, 1.00])
     launch_time: float = 0.4  # s of double support before the first step
     launch_shift: float = 0.05  # m, CoM moved toward the first stance foot
     com_correction_gain: float = 1.0
@@ -154,6 +156,9 @@ class WalkingController(LeafSystem):
         self._fp_heights = np.asarray(cfg.fixed_point_heights)
         self._fp_torques = np.array([fp.motor_torques for fp in fps])
         self._warned = set()
+        # Wall time spent in the periodic update (s) and calls, for benchmarks.
+        self.update_wall_time = 0.0
+        self.update_count = 0
         nx = plant.num_positions() + plant.num_velocities()
         self._state_port = self.DeclareVectorInputPort("cassie_state", nx)
         self._command_port = self.DeclareVectorInputPort("command", 4)
@@ -193,6 +198,12 @@ class WalkingController(LeafSystem):
 
     # ----- update --------------------------------------------------------
     def _update(self, context, discrete_state):
+        start = time.perf_counter()
+        self._compute_targets(context, discrete_state)
+        self.update_count += 1
+        self.update_wall_time += time.perf_counter() - start
+
+    def _compute_targets(self, context, discrete_state):
         cfg = self._config
         plant, ctx = self._plant, self._context
         x = self._state_port.Eval(context)

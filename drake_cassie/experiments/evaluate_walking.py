@@ -128,6 +128,44 @@ def print_summary(actor: str, summary: dict) -> None:
           f"{summary['real_time_factor']:.2f}")
 
 
+PUSH_WALKING_COMMAND = np.array([0.5, 0.0, 0.95, 0.0])
+PUSH_DURATION = 0.2  # s
+
+
+def _push_trial(args):
+    actor, force, index, seed, results_dir = args
+    stem = Path(results_dir) / f"push_{int(force)}N_{index:02d}"
+    if stem.with_name(stem.name + ".json").exists():
+        return float(force), WalkingRun.load(stem).fell_at is None
+    rng = np.random.default_rng([seed, 1000 + index])
+    start = rng.uniform(3.0, 4.0)
+    side = 1.0 if index % 2 == 0 else -1.0
+    times = np.array([0.0, start + 3.0])
+    commands = np.array([PUSH_WALKING_COMMAND, PUSH_WALKING_COMMAND])
+    # Lateral in the robot's heading (it walks along +x from rest).
+    run = run_walking(actor, times, commands, push=([0.0, side * force, 0.0], start,
+                                                    PUSH_DURATION))
+    run.save(stem)
+    return float(force), run.fell_at is None
+
+
+def push_robustness(actor: str, forces, trials: int, seed: int, workers: int,
+                    results_dir: Path) -> dict[float, int]:
+    """Survivals per force (N) of ``trials`` 0.2 s lateral pelvis pushes at 0.5 m/s."""
+    jobs = [(actor, f, i, seed, str(results_dir)) for f in forces for i in range(trials)]
+    results_dir.mkdir(parents=True, exist_ok=True)
+    if workers <= 1:
+        outcomes = [_push_trial(j) for j in jobs]
+    else:
+        context = multiprocessing.get_context("spawn")
+        with futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+            outcomes = list(pool.map(_push_trial, jobs))
+    survived = {float(f): 0 for f in forces}
+    for force, ok in outcomes:
+        survived[force] += int(ok)
+    return survived
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -137,12 +175,26 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--results", type=Path, default=Path("results/evaluate_walking"))
+    parser.add_argument("--push-forces", type=float, nargs="*", default=[],
+                        help="also push 0.2 s laterally at the pelvis while walking at "
+                             "0.5 m/s with these forces (N), --push-trials times each")
+    parser.add_argument("--push-trials", type=int, default=10)
     args = parser.parse_args(argv)
     results_dir = args.results / args.actor.replace(":", "_").replace("/", "_")[:80]
     results = evaluate(args.actor, args.episodes, args.duration, args.seed, args.workers,
-                       results_dir)
+                       results_dir) if args.episodes > 0 else []
     summary = summarize(results)
-    print_summary(args.actor, summary)
+    if results:
+        print_summary(args.actor, summary)
+    if args.push_forces:
+        survived = push_robustness(args.actor, args.push_forces, args.push_trials, args.seed,
+                                   args.workers, results_dir)
+        print(f"{'push force [N]':>14} {'survived':>9}")
+        for force, count in survived.items():
+            print(f"{force:14.0f} {count:>4}/{args.push_trials}")
+        passed = [f for f, c in survived.items() if c == args.push_trials]
+        print(f"largest force survived in all {args.push_trials} pushes: "
+              f"{max(passed) if passed else 'none'} N")
     return 0 if summary["falls"] == 0 else 1
 
 

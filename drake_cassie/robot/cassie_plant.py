@@ -20,7 +20,6 @@ Ports of the returned handles::
             [ CassieOutputs ]  --> measured_outputs [vx, vy, z, yaw_rate]
 """
 
-from __future__ import annotations
 
 import dataclasses
 

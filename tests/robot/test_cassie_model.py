@@ -134,3 +134,14 @@ def test_unknown_joint_name_in_gains_is_rejected():
     """An unknown joint in pd_gains lists the valid names."""
     with pytest.raises(ValueError, match="Unknown joint name 'left_elbow'.*hip_roll"):
         AddCassie(DiagramBuilder(), CassieConfig(pd_gains={"left_elbow": JointPdGains(1, 1)}))
+
+
+def test_configs_round_trip_through_yaml():
+    """The typed config tree loads back from Drake's YAML exactly as dumped."""
+    from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+    from drake_cassie.control.walking import WalkingControllerConfig, walking_cassie_config
+    from drake_cassie.diagrams import StandingDiagramConfig
+    for config in (walking_cassie_config(), WalkingControllerConfig(), StandingDiagramConfig()):
+        text = yaml_dump_typed(config)
+        assert yaml_load_typed(schema=type(config), data=text) == config
