@@ -18,13 +18,11 @@ from __future__ import annotations
 import argparse
 import time
 
-import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_cassie.diagrams import MakeStandingDiagram, StandingDiagramConfig
-from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig
+from drake_cassie.diagrams import (MakeHeldPostureDiagram, MakeStandingDiagram,
+                                   StandingDiagramConfig)
+from drake_cassie.robot.cassie_plant import CassieConfig
 from drake_cassie.robot.fall_detection import FallMonitor
 from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
 
@@ -46,19 +44,11 @@ def _time(simulator: Simulator, duration: float) -> tuple[float, float, str]:
 
 
 def plant_only(time_step: float, duration: float) -> tuple[float, float, str]:
-    builder = DiagramBuilder()
-    cassie = AddCassie(builder, CassieConfig(time_step=time_step))
-    fixed_point = SolveStandingFixedPoint(cassie.plant, PELVIS_HEIGHT)
-    targets = builder.AddSystem(ConstantVectorSource(
-        np.concatenate([fixed_point.motor_positions(cassie.plant), np.zeros(10)])))
-    torques = builder.AddSystem(ConstantVectorSource(fixed_point.motor_torques))
-    builder.Connect(targets.get_output_port(), cassie.desired_motor_state_input)
-    builder.Connect(torques.get_output_port(), cassie.feedforward_torque_input)
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    cassie.plant.SetPositions(cassie.plant.GetMyContextFromRoot(simulator.get_mutable_context()),
-                              fixed_point.positions)
-    simulator.set_monitor(FallMonitor(diagram, cassie))
+    held = MakeHeldPostureDiagram(CassieConfig(time_step=time_step), PELVIS_HEIGHT)
+    simulator = Simulator(held.diagram)
+    held.cassie.plant.SetPositions(
+        held.cassie.plant.GetMyContextFromRoot(simulator.get_mutable_context()), held.positions)
+    simulator.set_monitor(FallMonitor(held.diagram, held.cassie))
     return _time(simulator, duration)
 
 

@@ -16,14 +16,13 @@ from __future__ import annotations
 import argparse
 import time
 
-import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_cassie.control.walking import WalkingController, walking_cassie_config
-from drake_cassie.diagrams import AddActuatedCassie
-from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig
+from drake_cassie.diagrams import AddActuatedCassie, MakeHeldPostureDiagram
+from drake_cassie.robot.cassie_plant import CassieConfig
 from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
 
 HEIGHT = 0.95  # m
@@ -48,18 +47,11 @@ def walking(duration: float, time_step: float):
 
 
 def bare_plant(duration: float, time_step: float):
-    builder = DiagramBuilder()
     # Stiff standing gains keep it upright for the whole run (same cost per step).
-    cassie = AddCassie(builder, CassieConfig(time_step=time_step))
-    fixed_point = SolveStandingFixedPoint(cassie.plant, HEIGHT)
-    targets = builder.AddSystem(ConstantVectorSource(
-        np.concatenate([fixed_point.motor_positions(cassie.plant), np.zeros(10)])))
-    torques = builder.AddSystem(ConstantVectorSource(fixed_point.motor_torques))
-    builder.Connect(targets.get_output_port(), cassie.desired_motor_state_input)
-    builder.Connect(torques.get_output_port(), cassie.feedforward_torque_input)
-    simulator = Simulator(builder.Build())
-    cassie.plant.SetPositions(cassie.plant.GetMyContextFromRoot(simulator.get_mutable_context()),
-                              fixed_point.positions)
+    held = MakeHeldPostureDiagram(CassieConfig(time_step=time_step), HEIGHT)
+    simulator = Simulator(held.diagram)
+    held.cassie.plant.SetPositions(
+        held.cassie.plant.GetMyContextFromRoot(simulator.get_mutable_context()), held.positions)
     simulator.Initialize()
     start = time.perf_counter()
     simulator.AdvanceTo(duration)

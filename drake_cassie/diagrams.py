@@ -13,6 +13,8 @@ order) sent to the plant's joint PD with zero desired velocity.
 * ``AddActuatedCassie(builder, cassie_config, make_actor)`` adds the plant
   and an actor and wires them; returns the handles.
 * ``MakeCassieWalker(cassie_config, make_actor)`` returns a walker Diagram.
+* ``MakeHeldPostureDiagram(cassie_config, height)``: the bare plant holding
+  a standing fixed point (benchmark reference).
 * ``MakeStandingDiagram(config)`` returns Cassie under the standing
   controller with a constant command.
 """
@@ -97,6 +99,36 @@ def MakeCassieWalker(cassie_config: CassieConfig | None, make_actor: ActorFactor
     diagram = builder.Build()
     diagram.set_name(name)
     return CassieWalker(diagram, actuated.cassie, actuated.actor, visualizer)
+
+
+@dataclasses.dataclass
+class HeldPostureDiagram:
+    diagram: Diagram
+    cassie: CassieHandles
+    positions: np.ndarray  # the fixed point's plant positions, to start from
+
+
+def MakeHeldPostureDiagram(cassie_config: CassieConfig | None,
+                           pelvis_height: float) -> HeldPostureDiagram:
+    """The bare plant: joint PD holding the standing fixed point at ``pelvis_height`` (m).
+
+    Constant motor targets and feed-forward torques, no controller system:
+    the reference for the cost of a plant step.
+    """
+    from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
+    builder = DiagramBuilder()
+    cassie = AddCassie(builder, cassie_config)
+    fixed_point = SolveStandingFixedPoint(cassie.plant, pelvis_height)
+    n = cassie.plant.num_actuators()
+    targets = builder.AddNamedSystem("fixed_point_targets", ConstantVectorSource(
+        np.concatenate([fixed_point.motor_positions(cassie.plant), np.zeros(n)])))
+    torques = builder.AddNamedSystem("fixed_point_torques",
+                                     ConstantVectorSource(fixed_point.motor_torques))
+    builder.Connect(targets.get_output_port(), cassie.desired_motor_state_input)
+    builder.Connect(torques.get_output_port(), cassie.feedforward_torque_input)
+    diagram = builder.Build()
+    diagram.set_name("cassie_held_posture")
+    return HeldPostureDiagram(diagram, cassie, fixed_point.positions)
 
 
 @dataclasses.dataclass

@@ -78,14 +78,13 @@ def run_standing(pelvis_height: float, duration: float, *, start: str = "home",
     wall_start = time.perf_counter()
     try:
         for t in np.arange(log_period, duration + 1e-9, log_period):
-            simulator.AdvanceTo(t)
+            monitor.advance(simulator, t)
             times.append(t)
             outputs.append(outputs_port.Eval(diagram_context).copy())
             tilts.append(pelvis_tilt(plant.EvalBodyPoseInWorld(plant_context, pelvis)
                                      .rotation().matrix()))
-    except RuntimeError:
-        if monitor.fall_time is None:
-            raise
+    except FallDetected:
+        pass  # the record keeps what was simulated before the fall
     wall = time.perf_counter() - wall_start
     if built.visualizer is not None:
         built.visualizer.StopRecording()

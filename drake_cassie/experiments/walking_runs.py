@@ -32,7 +32,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_cassie import names
 from drake_cassie.diagrams import AddActuatedCassie
 from drake_cassie.robot.cassie_plant import CassieConfig
-from drake_cassie.robot.fall_detection import FallMonitor
+from drake_cassie.robot.fall_detection import FallDetected, FallMonitor
 from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
 
 
@@ -166,14 +166,13 @@ def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
     duration = float(times[-1])
     try:
         for t in np.arange(log_period, duration + 1e-9, log_period):
-            simulator.AdvanceTo(t)
+            monitor.advance(simulator, t)
             log_t.append(t)
             log_u.append(schedule.value(t).ravel())
             log_y.append(measured_port.Eval(outputs_context).copy())
             log_p.append(pose_port.Eval(outputs_context).copy())
-    except RuntimeError:
-        if monitor.fall_time is None:
-            raise
+    except FallDetected:
+        pass  # the run keeps what was simulated before the fall
     wall = time.perf_counter() - start
     if visualizer is not None:
         visualizer.StopRecording()

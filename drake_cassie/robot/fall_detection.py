@@ -4,7 +4,8 @@ A fall is the pelvis origin below ``min_pelvis_height`` (m), the pelvis
 tilted more than ``max_tilt`` (rad) from upright, or any geometry of a
 non-foot body touching the ground. ``FallMonitor`` plugs into
 ``Simulator.set_monitor`` and stops the run with a failed status whose
-message names the cause; ``FallDetected`` is raised by ``AdvanceTo``.
+message names the cause; ``FallMonitor.advance(simulator, t)`` turns that
+into a ``FallDetected`` error (other simulator errors pass through).
 """
 
 from __future__ import annotations
@@ -76,6 +77,15 @@ class FallMonitor:
                 if g in self._body_of_geometry:
                     return f"{self._body_of_geometry[g]} touched the ground"
         return None
+
+    def advance(self, simulator, t: float) -> None:
+        """``simulator.AdvanceTo(t)``; raises FallDetected (time, reason) on a fall."""
+        try:
+            simulator.AdvanceTo(t)
+        except RuntimeError as error:
+            if self.fall_time is None:
+                raise
+            raise FallDetected(f"fall at t = {self.fall_time:.3f} s: {self.reason}") from error
 
     def __call__(self, root_context: Context) -> EventStatus:
         # The monitor runs after every plant step; checking at a slower,

@@ -10,7 +10,7 @@ from drake_cassie.diagrams import MakeStandingDiagram, StandingDiagramConfig
 from drake_cassie.control.standing import StandingControllerConfig
 from drake_cassie.experiments.export_diagrams import write_diagram
 from drake_cassie.experiments.stand import run_standing
-from drake_cassie.robot.fall_detection import FallMonitor
+from drake_cassie.robot.fall_detection import FallDetected, FallMonitor
 
 
 @pytest.mark.slow
@@ -30,8 +30,8 @@ def test_fall_is_detected_when_the_balance_term_pushes_the_wrong_way():
     simulator = Simulator(built.diagram)
     monitor = FallMonitor(built.diagram, built.cassie)
     simulator.set_monitor(monitor)
-    with pytest.raises(RuntimeError, match="fall at t ="):
-        simulator.AdvanceTo(6.0)
+    with pytest.raises(FallDetected, match="fall at t ="):
+        monitor.advance(simulator, 6.0)
     assert monitor.fall_time is not None and monitor.fall_time < 6.0
     assert monitor.reason
 
