@@ -40,7 +40,9 @@ from drake_cassie.robot import cassie_description as facts
 from drake_cassie.robot.outputs import CassieOutputs
 from drake_cassie.robot.write_model import loop_closures
 
-GROUND_SIZE = 200.0  # m, side of the square ground slab (top face at z = 0)
+# m, side of the square ground slab (top face at z = 0): 10 km either way,
+# so 500 s identification runs never walk off its edge (a 200 m slab did).
+GROUND_SIZE = 20000.0
 
 
 @dataclasses.dataclass
