@@ -11,14 +11,14 @@ their nominal values, after a lead-in at nominal. The measured output of
 the same channel (logged at 200 Hz) is fitted with continuous-time
 transfer functions of 1..5 poles and 0..poles-1 zeros; the simplest
 structure within 0.5 fit-% points of the best is chosen (the paper's
-rule). Printed per channel: the order-selection table (fit %, Hankel
+rule). A run that falls is fitted on its data up to 2 s before the fall.
+Printed per channel: the order-selection table (fit %, Hankel
 singular values), the chosen model's poles, zeros, DC gain, stability,
 minimum phase, free-run fit %, fit % after a 5 Hz low-pass of the measured
 output, and the linearity cutoff estimated on the chirp. The four models
 are saved as one block-diagonal MIMO model (JSON) and plotted to
 ``diagrams/identification/``. Each channel's run is saved as it ends; a
-rerun skips finished runs. A run that falls is fitted on the data before
-the fall and reported as such.
+rerun skips finished runs (and only refits).
 """
 
 from __future__ import annotations
@@ -50,6 +50,7 @@ LEAD_IN = 5.0  # s at nominal before the excitation starts
 COMMAND_RATE_HZ = 100.0  # samples of the excitation fed to the command source
 LOG_PERIOD = 0.005  # s
 FIT_START = 3.0  # s: the fit starts here, once walking has settled
+FALL_MARGIN = 2.0  # s before a fall left out of the fit
 
 
 def chirp_window(chirp) -> float:
@@ -105,7 +106,8 @@ class ChannelIdentification:
 def identify_channel(run: WalkingRun, channel: int, duration: float, seed: int,
                      *, max_poles: int = 5) -> ChannelIdentification:
     _, _, chirp = excitation_commands(channel, duration, seed)
-    end = run.fell_at if run.fell_at is not None else run.time[-1]
+    # A fall's last seconds are not walking: leave them out of the fit.
+    end = run.fell_at - FALL_MARGIN if run.fell_at is not None else run.time[-1]
     mask = (run.time >= FIT_START) & (run.time <= end)
     t = run.time[mask] - run.time[mask][0]
     u = run.command[mask, channel]
