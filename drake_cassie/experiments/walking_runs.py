@@ -91,8 +91,17 @@ def make_actor_factory(spec: str) -> tuple[Callable, CassieConfig]:
         config = WalkingControllerConfig(**overrides)
         return (lambda plant: WalkingController(plant, config)), walking_cassie_config()
     if kind == "policy":
-        from drake_cassie.policy import load_policy_actor  # provided by the policy package
-        return load_policy_actor(arguments)
+        from drake_cassie.policy.checkpoint import load_policy
+        from drake_cassie.policy.walking_policy import policy_actor
+        from drake_cassie.robot.cassie_plant import JointPdGains
+        model = load_policy(arguments)
+        spec = model.spec
+        # The plant the policy was trained with: its time step and PD gains.
+        gains = {joint: JointPdGains(*kp_kd) for joint, kp_kd in (spec.pd_gains or {}).items()}
+        config = CassieConfig(pd_gains=gains) if gains else CassieConfig()
+        if spec.plant_time_step:
+            config.time_step = spec.plant_time_step
+        return policy_actor(model), config
     raise ValueError(f"Unknown actor spec '{spec}'. Valid kinds are: ['expert', "
                      f"'expert:{{json overrides}}', 'policy:<checkpoint>']")
 

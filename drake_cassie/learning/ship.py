@@ -1,0 +1,69 @@
+"""Ship a trained checkpoint to models/policies/ with its training record.
+
+    python -m drake_cassie.learning.ship --run-dir runs/walking_mlp --name mlp_walking
+        [--iteration N]   (default: the latest)
+
+Copies ``<run>/checkpoints/iteration_<N>_samples_<n>.{pt,json}`` to
+``models/policies/<name>.{pt,json}`` and writes ``<name>_training.json``
+(iterations, samples, losses, falls of the network's own rollouts, wall
+times) and ``<name>_training.png`` (loss and on-policy rollout length
+versus training samples) beside it.
+"""
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+from drake_cassie.paths import POLICIES_DIR
+
+
+def ship(run_dir: Path, name: str, iteration: int | None = None,
+         destination: Path = POLICIES_DIR) -> Path:
+    progress = json.loads((run_dir / "progress.json").read_text())
+    records = progress["iterations"]
+    if iteration is None:
+        iteration = records[-1]["iteration"]
+    chosen = next((r for r in records if r["iteration"] == iteration), None)
+    if chosen is None:
+        raise ValueError(f"iteration {iteration} not in {run_dir}; it has "
+                         f"{[r['iteration'] for r in records]}")
+    destination.mkdir(parents=True, exist_ok=True)
+    stem = run_dir / chosen["checkpoint"]
+    for suffix in (".pt", ".json"):
+        shutil.copyfile(stem.with_name(stem.name + suffix), destination / f"{name}{suffix}")
+    history = [r for r in records if r["iteration"] <= iteration]
+    record = {"run_config": json.loads((run_dir / "config.json").read_text()),
+              "shipped_iteration": iteration, "samples": chosen["total_samples"],
+              "iterations": history}
+    (destination / f"{name}_training.json").write_text(json.dumps(record, indent=1))
+    figure = Figure(figsize=(7.0, 3.2))
+    loss_axes, length_axes = figure.subplots(1, 2)
+    samples = [r["total_samples"] for r in history]
+    loss_axes.plot(samples, [r["train_loss"] for r in history], "o-")
+    loss_axes.set(xlabel="training samples", ylabel="training loss (normalised MSE)",
+                  title=f"{name}: loss")
+    on_policy = [r for r in history if r["driver"] == "policy"]
+    length_axes.plot([r["total_samples"] for r in on_policy],
+                     [r["mean_rollout_duration"] for r in on_policy], "o-")
+    length_axes.set(xlabel="training samples", ylabel="mean on-policy rollout (s)",
+                    title="DAgger rollouts before a fall")
+    figure.tight_layout()
+    figure.savefig(destination / f"{name}_training.png", dpi=100)
+    return destination / f"{name}.pt"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--run-dir", type=Path, required=True)
+    parser.add_argument("--name", required=True)
+    parser.add_argument("--iteration", type=int, default=None)
+    args = parser.parse_args(argv)
+    print(f"wrote {ship(args.run_dir, args.name, args.iteration)}")
+
+
+if __name__ == "__main__":
+    main()
