@@ -111,7 +111,8 @@ def summarize(results: list[EpisodeResult]) -> dict:
         "fall_times": [r.fell_at for r in results if r.fell_at is not None],
         "windows": len(errors),
         "rmse": rmse,
-        "real_time_factor": float(np.mean([r.real_time_factor for r in results])),
+        "real_time_factor": float(np.mean([r.real_time_factor for r in results]))
+        if results else float("nan"),
     }
 
 
