@@ -75,6 +75,10 @@ class CassieConfig:
       knee_spring_stiffness: shin-joint spring (N*m/rad).
       heel_spring_stiffness: heel-spring joint spring (N*m/rad).
       penetration_allowance: sets the default point-contact stiffness (m).
+      sap_near_rigid_threshold: SAP's near-rigid regularisation threshold
+        (Drake's default is 1); 0 turns it off, which keeps the standing
+        plant laterally stable at a 1 ms step (with 1 it diverged after
+        ~5.7 s at 1 ms, while 0.5 ms was stable either way).
       pd_gains: PD gains per leg motor joint ("hip_roll", ..., "foot"), or
         per full joint name ("left_knee") to set one side only.
     """
@@ -84,6 +88,7 @@ class CassieConfig:
     knee_spring_stiffness: float = facts.KNEE_SPRING_STIFFNESS
     heel_spring_stiffness: float = facts.HEEL_SPRING_STIFFNESS
     penetration_allowance: float = 0.001
+    sap_near_rigid_threshold: float = 0.0
     pd_gains: dict[str, JointPdGains] = dataclasses.field(default_factory=_default_pd_gains)
 
     def validate(self) -> None:
@@ -197,7 +202,8 @@ def AddCassie(builder: DiagramBuilder, config: CassieConfig | None = None) -> Ca
         MultibodyPlantConfig(time_step=config.time_step,
                              discrete_contact_approximation="sap",
                              contact_model="point",
-                             penetration_allowance=config.penetration_allowance),
+                             penetration_allowance=config.penetration_allowance,
+                             sap_near_rigid_threshold=config.sap_near_rigid_threshold),
         builder)
     plant.set_name("cassie_plant")
     scene_graph.set_name("scene_graph")
