@@ -1,7 +1,7 @@
 """``drake-cassie <verb>``: the project's runnable studies.
 
 Verbs:
-  main             the main job on the shipped defaults (see README)
+  main             diagrams + identification of the default walker (see README)
   stand            Cassie stands (drake_cassie.experiments.stand)
   evaluate-walking falls and tracking of a walking actor
   navigate         MPC-DCBF navigation on the identified surrogate
@@ -26,11 +26,21 @@ VERBS = {
 }
 
 
+# The actor the main job identifies: the walking expert, until a shipped
+# learned policy walks without falling (models/policies/mlp_walking does not yet).
+DEFAULT_ACTOR = "expert"
+
+
 def run_main_job() -> int:
-    """Simulate Cassie standing 20 s at 0.9 m and 1.0 m, write the system diagrams."""
-    from drake_cassie.experiments import export_diagrams, stand
+    """Write the system diagrams, then identify the default actor's closed loop.
+
+    500 s of composite excitation per command channel (about 8 minutes on
+    two cores), four transfer functions with order selection, written to
+    models/identified/<actor>.json and diagrams/identification/.
+    """
+    from drake_cassie.experiments import export_diagrams, identify
     export_diagrams.main([])
-    return stand.main([])
+    return identify.main(["--actor", DEFAULT_ACTOR])
 
 
 def main(argv=None) -> int:
