@@ -10,6 +10,7 @@ PATH: ``apt-get install graphviz``).
 from __future__ import annotations
 
 import argparse
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -19,11 +20,24 @@ from pydrake.systems.framework import Diagram
 from drake_cassie.paths import DIAGRAMS_DIR
 
 
+def stable_node_names(dot: str) -> str:
+    """Renumber Drake's per-process system ids (``s177``) by first appearance.
+
+    The ids differ between runs, which made every regenerated .dot a diff.
+    """
+    mapping: dict[str, str] = {}
+
+    def rename(match: re.Match) -> str:
+        return mapping.setdefault(match.group(0), f"s{len(mapping)}")
+
+    return re.sub(r"\bs\d+\b", rename, dot)
+
+
 def write_diagram(diagram: Diagram, stem: Path, *, max_depth: int = 1) -> tuple[Path, Path]:
     """Write ``stem``.dot and ``stem``.svg of ``diagram``; returns both paths."""
     dot_path, svg_path = stem.with_suffix(".dot"), stem.with_suffix(".svg")
     stem.parent.mkdir(parents=True, exist_ok=True)
-    dot_path.write_text(diagram.GetGraphvizString(max_depth=max_depth))
+    dot_path.write_text(stable_node_names(diagram.GetGraphvizString(max_depth=max_depth)))
     dot = shutil.which("dot")
     if dot is None:
         raise FileNotFoundError("Graphviz 'dot' is not on PATH; install graphviz to render "
