@@ -127,12 +127,15 @@ class PelvisPush(LeafSystem):
 
 
 def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
-                push=None, meshcat=None) -> WalkingRun:
+                push=None, meshcat=None, start: str | None = None) -> WalkingRun:
     """Simulate Cassie under ``actor_spec`` following a zero-order-hold command schedule.
 
     ``times`` (K,) are the instants (s) at which ``commands`` (K x 4) take
     effect; the run lasts until ``times[-1]``. ``push`` = (force_W (3, N),
-    start s, duration s) applies a pelvis push.
+    start s, duration s) applies a pelvis push. ``start`` is "fixed_point"
+    (the standing equilibrium at the first commanded height; the expert's
+    default) or "home" (the model's home keyframe, where learned policies
+    start their training rollouts; their default).
     """
     times = np.asarray(times, dtype=float)
     commands = np.asarray(commands, dtype=float)
@@ -160,8 +163,12 @@ def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyContextFromRoot(root)
-    plant.SetPositions(plant_context, SolveStandingFixedPoint(
-        plant, float(np.clip(commands[0, 2], 0.8, 1.0))).positions)
+    start = start or ("home" if actor_spec.startswith("policy") else "fixed_point")
+    if start == "fixed_point":
+        plant.SetPositions(plant_context, SolveStandingFixedPoint(
+            plant, float(np.clip(commands[0, 2], 0.8, 1.0))).positions)
+    elif start != "home":
+        raise ValueError(f"Unknown start '{start}'. Valid starts are: ['fixed_point', 'home']")
     monitor = FallMonitor(diagram, actuated.cassie)
     simulator.set_monitor(monitor)
     simulator.Initialize()
