@@ -96,8 +96,6 @@ class WalkingControllerConfig:
     sagittal_feedback_scale: float = 0.7
     stance_lookahead: float = 0.03  # s
     swing_lookahead: float = 0.015  # s, swing target evaluated this far ahead
-    momentum_from_com_velocity: bool = False
-    stance_damping_compensation: float = 0.0
     # Share of the sole's tilt the stance foot motor corrects each period:
     # 1 holds the sole flat (an ankle that resists the pendulum), lower
     # values let the centre of pressure stay nearer the sole centre.
@@ -147,10 +145,6 @@ class WalkingController(LeafSystem):
                                   for s in names.SIDES]
         self._kp = np.array([plant.GetJointActuatorByName(a).get_controller_gains().p
                              for a in names.ACTUATORS])
-        self._kd_over_kp = np.array([plant.GetJointActuatorByName(a).get_controller_gains().d
-                                     for a in names.ACTUATORS]) / self._kp
-        self._motor_v = np.array([plant.GetJointByName(j).velocity_start()
-                                  for j in names.MOTOR_JOINTS])
 
         fps = [SolveStandingFixedPoint(plant, h) for h in cfg.fixed_point_heights]
         self._fp_heights = np.asarray(cfg.fixed_point_heights)
@@ -320,11 +314,7 @@ class WalkingController(LeafSystem):
             H = max(com[2], 0.5)
             omega = np.sqrt(GRAVITY / H)
             x_H = R_HW @ (com - contact)
-            if cfg.momentum_from_com_velocity:
-                # Point-mass (LIP) momentum: m * (r x v) about the contact.
-                L_W = self._mass * np.cross(com - contact, com_v)
-            else:
-                L_W = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, contact).rotational()
+            L_W = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, contact).rotational()
             L_H = R_HW @ L_W
             t_rest = cfg.single_support - tau
             xs, Ls = self._alip(x_H[0], L_H[1], t_rest, H, omega)
@@ -384,16 +374,6 @@ class WalkingController(LeafSystem):
 
         memory[10:16], memory[16:22] = angles
         targets = np.concatenate([angles[0][self._motor_of_ik], angles[1][self._motor_of_ik]])
-        if cfg.stance_damping_compensation > 0:
-            # The PD's desired velocity is zero, so its damping brakes the
-            # stance leg's sagittal joints; lead their targets by a share
-            # of kd/kp times the measured joint velocity.
-            v = x[plant.num_positions():]
-            for side in legs_on_ground:
-                for part in ("hip_pitch", "knee"):
-                    i = names.MOTOR_JOINTS.index(names.leg_name(names.SIDES[side], part))
-                    targets[i] += cfg.stance_damping_compensation * self._kd_over_kp[i] * v[self._motor_v[i]]
-
         # No feed-forward on the foot motors: the level-sole servo then keeps
         # the centre of pressure near the sole centre, the ALIP pivot (the
         # standing fixed point's toe torque put it on the toe, braking

@@ -18,16 +18,14 @@ vy <= 0.08 m/s, z <= 0.02 m, yaw rate <= 0.10 rad/s.
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as futures
 import dataclasses
-import multiprocessing
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from drake_cassie import names
-from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
+from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
 
 COMMAND_BOX = np.array([[-0.5, 1.0], [-0.3, 0.3], [0.80, 1.00], [-0.6, 0.6]])
 HOLD_RANGE = (2.0, 5.0)  # s
@@ -95,11 +93,7 @@ def evaluate(actor: str, episodes: int, duration: float, seed: int, workers: int
              results_dir: Path) -> list[EpisodeResult]:
     jobs = [(actor, i, seed, duration, str(results_dir)) for i in range(episodes)]
     results_dir.mkdir(parents=True, exist_ok=True)
-    if workers <= 1:
-        return [_episode(j) for j in jobs]
-    context = multiprocessing.get_context("spawn")
-    with futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-        return list(pool.map(_episode, jobs))
+    return parallel_map(_episode, jobs, workers)
 
 
 def summarize(results: list[EpisodeResult]) -> dict:
@@ -155,12 +149,7 @@ def push_robustness(actor: str, forces, trials: int, seed: int, workers: int,
     """Survivals per force (N) of ``trials`` 0.2 s lateral pelvis pushes at 0.5 m/s."""
     jobs = [(actor, f, i, seed, str(results_dir)) for f in forces for i in range(trials)]
     results_dir.mkdir(parents=True, exist_ok=True)
-    if workers <= 1:
-        outcomes = [_push_trial(j) for j in jobs]
-    else:
-        context = multiprocessing.get_context("spawn")
-        with futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-            outcomes = list(pool.map(_push_trial, jobs))
+    outcomes = parallel_map(_push_trial, jobs, workers)
     survived = {float(f): 0 for f in forces}
     for force, ok in outcomes:
         survived[force] += int(ok)

@@ -24,17 +24,15 @@ rerun skips finished runs (and only refits).
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as futures
 import dataclasses
 import json
-import multiprocessing
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from drake_cassie import names
-from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
+from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
 from drake_cassie.paths import DIAGRAMS_DIR, IDENTIFIED_MODELS_DIR
 from drake_cassie.sysid import analysis, metrics, plots
 from drake_cassie.sysid.excitation import (ChannelExcitation, CompositeSchedule,
@@ -142,12 +140,7 @@ def run_identification(actor: str, duration: float, seed: int, workers: int,
                        results_dir: Path) -> list[WalkingRun]:
     results_dir.mkdir(parents=True, exist_ok=True)
     jobs = [(actor, c, duration, seed, str(results_dir)) for c in range(4)]
-    if workers <= 1:
-        stems = [_run_channel(j) for j in jobs]
-    else:
-        context = multiprocessing.get_context("spawn")
-        with futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-            stems = list(pool.map(_run_channel, jobs))
+    stems = parallel_map(_run_channel, jobs, workers)
     return [WalkingRun.load(s) for s in stems]
 
 
