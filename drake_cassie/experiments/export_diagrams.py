@@ -21,16 +21,19 @@ from drake_cassie.paths import DIAGRAMS_DIR
 
 
 def stable_node_names(dot: str) -> str:
-    """Renumber Drake's per-process system ids (``s177``) by first appearance.
+    """Renumber Drake's per-process system ids by first appearance.
 
-    The ids differ between runs, which made every regenerated .dot a diff.
+    The ids (in node names ``s177``, clusters ``cluster177diagram`` and the
+    graph name ``_177``) differ between runs, which made every regenerated
+    .dot a diff; the same id gets the same new number everywhere.
     """
     mapping: dict[str, str] = {}
 
     def rename(match: re.Match) -> str:
-        return mapping.setdefault(match.group(0), f"s{len(mapping)}")
+        number = mapping.setdefault(match.group(2), str(len(mapping)))
+        return match.group(1) + number
 
-    return re.sub(r"\bs\d+\b", rename, dot)
+    return re.sub(r"(digraph _|\bclusters?|\bs)(\d+)", rename, dot)
 
 
 def write_diagram(diagram: Diagram, stem: Path, *, max_depth: int = 1) -> tuple[Path, Path]:
