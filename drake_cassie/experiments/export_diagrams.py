@@ -25,7 +25,8 @@ def stable_node_names(dot: str) -> str:
 
     The ids (in node names ``s177``, clusters ``cluster177diagram`` and the
     graph name ``_177``) differ between runs, which made every regenerated
-    .dot a diff; the same id gets the same new number everywhere.
+    .dot a diff; the same id gets the same new number everywhere, and
+    edges are listed in sorted order.
     """
     mapping: dict[str, str] = {}
 
@@ -33,7 +34,17 @@ def stable_node_names(dot: str) -> str:
         number = mapping.setdefault(match.group(2), str(len(mapping)))
         return match.group(1) + number
 
-    return re.sub(r"(digraph _|\bclusters?|\bs)(\d+)", rename, dot)
+    renamed = re.sub(r"(digraph _|\bclusters?|\bs)(\d+)", rename, dot)
+    # Drake lists connections in a run-dependent order: sort each block of edges.
+    lines, block, out = renamed.split("\n"), [], []
+    for line in lines + [""]:
+        if " -> " in line:
+            block.append(line)
+            continue
+        out.extend(sorted(block))
+        block = []
+        out.append(line)
+    return "\n".join(out[:-1])
 
 
 def write_diagram(diagram: Diagram, stem: Path, *, max_depth: int = 1) -> tuple[Path, Path]:
