@@ -34,7 +34,7 @@ DEFAULT_ACTOR = "expert"
 def run_main_job() -> int:
     """Write the system diagrams, then identify the default actor's closed loop.
 
-    500 s of composite excitation per command channel (about 8 minutes on
+    500 s of composite excitation per command channel (about 10 minutes on
     two cores), four transfer functions with order selection, written to
     models/identified/<actor>.json and diagrams/identification/.
     """
