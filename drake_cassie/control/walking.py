@@ -30,9 +30,16 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
 * stance leg(s): inverse kinematics that places the pelvis level, at the
   commanded height, with a bounded heading correction, over the current
   stance foot; both legs in double support;
-* gravity feed-forward as a position offset tau / kp, tau from the
-  standing fixed point scaled by each leg's share of the weight (ramped
-  in double support);
+* stance foot motor: a servo that moves the sole a share
+  (``sole_level_gain``) toward level each period, so the centre of
+  pressure stays near the sole centre, the ALIP pivot;
+* gravity feed-forward as a position offset tau / kp on the hip and knee
+  motors, tau from the standing fixed point scaled by each leg's share of
+  the weight (ramped in double support);
+* heading: the desired heading integrates the yaw-rate command, held
+  within ``heading_error_limit`` of the stance sole's heading; the stance
+  hip yaw corrects a bounded share of the error, the swing sole turns
+  toward it;
 * leg IK on the plant with the measured spring deflections
   (:mod:`drake_cassie.control.leg_kinematics`).
 """
