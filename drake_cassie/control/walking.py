@@ -227,11 +227,11 @@ class WalkingController(LeafSystem):
                 memory[10 + 6 * side:16 + 6 * side] = q[self._ik[side].position_indices]
         com = plant.CalcCenterOfMassPositionInWorld(ctx)
         com_v = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
-        soles = [plant.EvalBodyPoseInWorld(ctx, f).multiply(self._sole_center) for f in self._feet]
-        soles_yaw = []
+        soles, soles_yaw = [], []
         for f in self._feet:
-            R = plant.EvalBodyPoseInWorld(ctx, f).rotation().matrix()
-            d = R @ self._sole_direction
+            X_WF = plant.EvalBodyPoseInWorld(ctx, f)
+            soles.append(X_WF.multiply(self._sole_center))
+            d = X_WF.rotation().matrix() @ self._sole_direction
             soles_yaw.append(float(np.arctan2(d[1], d[0])))
 
         T = cfg.single_support + cfg.double_support

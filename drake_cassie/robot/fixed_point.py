@@ -71,7 +71,7 @@ class StandingFixedPoint:
                          for j in names.MOTOR_JOINTS])
 
 
-def sole_center(side_foot_body_name: str = "") -> np.ndarray:
+def sole_center() -> np.ndarray:
     """Centre of the sole segment in the foot frame (m)."""
     return 0.5 * (np.asarray(facts.FOOT_SOLE_HEEL) + np.asarray(facts.FOOT_SOLE_TOE))
 
