@@ -27,6 +27,7 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
 * swing foot: lift-off point to footstep along a smooth horizontal path,
   apex ``swing_apex`` high, aimed 1 cm below the ground, footstep frozen
   after 75 % of the swing, sole yaw turning toward the commanded heading;
+  the aim is moved short by the leg's averaged touchdown miss;
 * stance leg(s): inverse kinematics that places the pelvis level, at the
   commanded height, with a bounded heading correction, over the current
   stance foot; both legs in double support;
@@ -100,7 +101,7 @@ class WalkingControllerConfig:
     centre_line_guard: float = 0.05
     max_step: float = 0.5
     swing_apex: float = 0.10
-    sagittal_feedback_scale: float = 0.7
+    sagittal_feedback_scale: float = 0.5
     stance_lookahead: float = 0.03  # s
     swing_lookahead: float = 0.015  # s, swing target evaluated this far ahead
     # Share of the sole's tilt the stance foot motor corrects each period:
@@ -116,7 +117,18 @@ class WalkingControllerConfig:
     swing_end_depth: float = 0.01
     footstep_freeze: float = 0.75
     speed_integral_gain: float = 1.0
-    speed_integral_limit: float = 0.5  # m/s
+    speed_integral_limit: float = 1.0  # m/s
+    # Touchdown correction: the swing foot lands past its footstep (leg
+    # momentum, the pelvis carrying the foot while a target is held; about
+    # 7 cm at 0.5 m/s). The miss of the planned footstep, measured
+    # touchdown_probe s into double support in the heading frame, is
+    # averaged per leg (weight touchdown_gain per step, at most
+    # touchdown_limit m) and the swing leg aims that much short. As the aim
+    # moves, the average settles near half the overshoot: a partial
+    # correction (the full one made the gait fragile in the evaluation).
+    touchdown_gain: float = 0.1
+    touchdown_probe: float = 0.03  # s
+    touchdown_limit: float = 0.04  # m
     heading_correction_gain: float = 0.3
     heading_correction_limit: float = 0.1  # rad
     yaw_rate_damping: float = 0.1  # rad of pelvis-yaw target per rad/s of yaw rate
@@ -167,8 +179,9 @@ class WalkingController(LeafSystem):
         self._targets = self.DeclareDiscreteState(default_targets)
         # Memory: [initialised, step index, lift-off xyz, footstep xyz,
         # desired heading, speed integral, previous IK solutions (12),
-        # slew-limited command (4)].
-        self._memory = self.DeclareDiscreteState(np.zeros(10 + 12 + 4))
+        # slew-limited command (4), touchdown miss average (heading frame
+        # xy; left, right), step of its last update].
+        self._memory = self.DeclareDiscreteState(np.zeros(10 + 12 + 4 + 4 + 1))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=cfg.policy_period, offset_sec=0.0,
                                                 update=self._update)
         self.DeclareStateOutputPort("motor_position_targets", self._targets)
@@ -269,6 +282,14 @@ class WalkingController(LeafSystem):
                             cfg.speed_integral_limit)
 
         in_single_support = tau < cfg.single_support and not launching
+        if (not launching and step > 0 and memory[30] != step
+                and tau >= cfg.single_support + cfg.touchdown_probe):
+            memory[30] = step
+            miss = R_HW[:2, :2] @ (soles[swing][:2] - memory[5:7])
+            average = memory[26 + 2 * swing:28 + 2 * swing]
+            memory[26 + 2 * swing:28 + 2 * swing] = np.clip(
+                average + cfg.touchdown_gain * (miss - average),
+                -cfg.touchdown_limit, cfg.touchdown_limit)
         p_WP = X_WP.translation()
         # The targets hold for a whole period: aim the stance legs at where
         # the pelvis will be, or the position-only PD brakes the walk.
@@ -359,7 +380,8 @@ class WalkingController(LeafSystem):
             # Swing trajectory, evaluated half a period ahead.
             phase = min(1.0, (tau + cfg.swing_lookahead) / cfg.single_support)
             blend = phase * phase * (3.0 - 2.0 * phase)
-            lift_off, footstep = memory[2:5], memory[5:8]
+            lift_off, footstep = memory[2:5], memory[5:8].copy()
+            footstep[:2] -= R_HW[:2, :2].T @ memory[26 + 2 * swing:28 + 2 * swing]
             ground_z = facts.FOOT_SOLE_RADIUS  # sole centre height on the ground
             target = np.empty(3)
             target[:2] = (1 - blend) * lift_off[:2] + blend * footstep[:2]

@@ -81,6 +81,12 @@ class TrainingConfig:
       initial_pelvis_velocity_std: m/s, spread of the initial pelvis velocity
         (world x, y, z) about rest (the standing expert falls from 0.05 m/s
         forward, holds 0.02 m/s without action noise).
+      expert_share_start, expert_share_iterations: DAgger mixing (Ross et
+        al. 2011, beta_i). At DAgger iteration i the plant is driven by
+        beta_i * expert + (1 - beta_i) * network targets, with beta_i falling
+        linearly from expert_share_start at i = 1 to 0 at
+        i = expert_share_iterations + 1 (0 disables mixing). Early networks
+        then visit states near the expert's instead of falling in a second.
       gradient_steps: Adam steps per iteration over the aggregated data.
       batch_size: samples per step.
       learning_rate: Adam step size.
@@ -101,6 +107,8 @@ class TrainingConfig:
     command_box: CommandBox = dataclasses.field(default_factory=CommandBox)
     action_noise_std: float = 0.003
     initial_pelvis_velocity_std: float = 0.005
+    expert_share_start: float = 0.0
+    expert_share_iterations: int = 0
     gradient_steps: int = 2000
     batch_size: int = 256
     learning_rate: float = 1e-3
@@ -131,12 +139,25 @@ class TrainingConfig:
         for name in ("action_noise_std", "initial_pelvis_velocity_std"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0; got {getattr(self, name)}")
+        if not 0.0 <= self.expert_share_start <= 1.0:
+            raise ValueError(f"expert_share_start must be in [0, 1]; got "
+                             f"{self.expert_share_start}")
+        if self.expert_share_iterations < 0:
+            raise ValueError(f"expert_share_iterations must be >= 0; got "
+                             f"{self.expert_share_iterations}")
         ratio = self.policy_period / self.cassie.time_step
         if abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(f"policy_period {self.policy_period} s must be a whole number of "
                              f"plant time steps ({self.cassie.time_step} s); ratio {ratio}")
         self.command_box.validate()
         self.cassie.validate()
+
+    def expert_share(self, iteration: int) -> float:
+        """beta_i: the expert's share of the applied targets at DAgger ``iteration`` (>= 1)."""
+        if self.expert_share_iterations == 0 or iteration < 1:
+            return 0.0
+        remaining = 1.0 - (iteration - 1) / self.expert_share_iterations
+        return float(self.expert_share_start * max(0.0, remaining))
 
     @property
     def iterations(self) -> int:

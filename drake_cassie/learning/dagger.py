@@ -131,7 +131,8 @@ def rollout_tasks(config: TrainingConfig, iteration: int,
             command_times=config.command_hold * np.arange(holds), command_values=commands,
             action_noise=noise,
             driver_checkpoint=None if driver_checkpoint is None else str(driver_checkpoint),
-            initial_pelvis_velocity=velocity))
+            initial_pelvis_velocity=velocity,
+            expert_share=0.0 if driver_checkpoint is None else config.expert_share(iteration)))
     return tasks
 
 

@@ -36,8 +36,8 @@ from typing import Iterable
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import (Adder, LogVectorOutput, TrajectorySource, VectorLogSink,
-                                        ZeroOrderHold)
+from pydrake.systems.primitives import (Adder, LogVectorOutput, MatrixGain, Multiplexer,
+                                        TrajectorySource, VectorLogSink, ZeroOrderHold)
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_cassie import names
@@ -98,6 +98,9 @@ class RolloutTask:
       driver_checkpoint: path of the network that drives, or None (expert).
       initial_pelvis_velocity: m/s, pelvis-origin velocity in the world at
         t = 0 (from the home posture at rest otherwise).
+      expert_share: when a network drives, the plant gets
+        expert_share * expert + (1 - expert_share) * network targets (DAgger's
+        beta mixing); 0 is the network alone.
     """
 
     iteration: int
@@ -112,6 +115,7 @@ class RolloutTask:
     driver_checkpoint: str | None = None
     initial_pelvis_velocity: np.ndarray = dataclasses.field(
         default_factory=lambda: np.zeros(3))
+    expert_share: float = 0.0
 
     @property
     def driver(self) -> str:
@@ -200,6 +204,18 @@ def MakeRolloutDiagram(task: RolloutTask) -> RolloutDiagram:
         builder.Connect(command.get_output_port(), driver.GetInputPort("command"))
         builder.Connect(cassie.state_output, driver.GetInputPort("cassie_state"))
         applied = driver.GetOutputPort("motor_position_targets")
+        if task.expert_share > 0.0:
+            identity = np.eye(ACTION_SIZE)
+            mix = builder.AddNamedSystem("mixed_targets", MatrixGain(
+                np.hstack([task.expert_share * identity,
+                           (1.0 - task.expert_share) * identity])))
+            expert_and_policy = builder.AddNamedSystem("expert_and_policy_targets",
+                                                       Multiplexer([ACTION_SIZE, ACTION_SIZE]))
+            builder.Connect(expert.GetOutputPort("motor_position_targets"),
+                            expert_and_policy.get_input_port(0))
+            builder.Connect(applied, expert_and_policy.get_input_port(1))
+            builder.Connect(expert_and_policy.get_output_port(), mix.get_input_port())
+            applied = mix.get_output_port()
     AddMotorTargetsToCassie(builder, cassie, applied)
     nx = plant.num_positions() + plant.num_velocities()
     samples = {}

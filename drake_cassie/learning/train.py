@@ -5,6 +5,7 @@
         [--expert-rollouts 8] [--rollouts-per-iteration 4] [--rollout-duration 4] \\
         [--command-hold 2] [--command-low VX VY Z YAW] [--command-high VX VY Z YAW] \\
         [--action-noise 0.005] [--initial-velocity-noise 0.01] \\
+        [--expert-share-start 0.5] [--expert-share-iterations 10] \\
         [--gradient-steps 2000] [--batch-size 256] [--learning-rate 1e-3] \\
         [--workers 2] [--seed 0] [--policy-period 0.03] [--time-step 0.0005] \\
         [--config training.json] [--quiet]
@@ -44,6 +45,8 @@ FLAG_FIELDS = {
     "rollout_duration": "rollout_duration", "command_hold": "command_hold",
     "command_low": "command_box.low", "command_high": "command_box.high",
     "action_noise": "action_noise_std", "initial_velocity_noise": "initial_pelvis_velocity_std",
+    "expert_share_start": "expert_share_start",
+    "expert_share_iterations": "expert_share_iterations",
     "gradient_steps": "gradient_steps", "batch_size": "batch_size",
     "learning_rate": "learning_rate", "workers": "num_workers", "seed": "seed",
     "policy_period": "policy_period", "time_step": "cassie.time_step",
@@ -70,6 +73,10 @@ def _parser() -> argparse.ArgumentParser:
             ("command-hold", float, d.command_hold, " s"),
             ("action-noise", float, d.action_noise_std, " rad (std on the expert's targets)"),
             ("initial-velocity-noise", float, d.initial_pelvis_velocity_std, " m/s"),
+            ("expert-share-start", float, d.expert_share_start,
+             " (DAgger beta at iteration 1: the expert's share of the applied targets)"),
+            ("expert-share-iterations", int, d.expert_share_iterations,
+             " (DAgger iterations over which beta falls linearly to 0)"),
             ("gradient-steps", int, d.gradient_steps, " per iteration"),
             ("batch-size", int, d.batch_size, ""),
             ("learning-rate", float, d.learning_rate, ""),

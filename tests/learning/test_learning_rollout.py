@@ -94,3 +94,21 @@ def test_missing_walking_expert_gives_a_clear_error(plant, monkeypatch):
     monkeypatch.setitem(sys.modules, "drake_cassie.control.walking", None)
     with pytest.raises(ExpertError, match="WalkingController is not available.*--expert standing"):
         make_expert("walking", plant, 0.03)
+
+
+def test_expert_share_mixes_the_expert_into_the_applied_targets(random_policy):
+    """With beta = 1 the plant gets exactly the expert's targets though a network 'drives'."""
+    import dataclasses
+    task = dataclasses.replace(rollout_tasks(CONFIG, 1, random_policy)[0], expert_share=1.0)
+    rollout = run_rollout(task)
+    assert rollout.driver == "policy"
+    np.testing.assert_allclose(rollout.applied_targets, rollout.expert_targets, atol=1e-12)
+
+
+def test_expert_share_schedule_falls_linearly_to_zero():
+    config = TrainingConfig(expert_share_start=0.6, expert_share_iterations=3)
+    shares = [config.expert_share(i) for i in range(6)]
+    np.testing.assert_allclose(shares, [0.0, 0.6, 0.4, 0.2, 0.0, 0.0])
+    assert rollout_tasks(config, 2, "some/policy")[0].expert_share == pytest.approx(0.4)
+    with pytest.raises(ValueError, match="expert_share_start"):
+        TrainingConfig(expert_share_start=1.5).validate()
