@@ -110,3 +110,14 @@ def test_non_finite_command_is_rejected(plant, tmp_path):
                                                     [np.nan, 0.0, 0.9, 0.0])
     with pytest.raises(Exception, match="command is not finite"):
         simulator.AdvanceTo(0.05)
+
+
+@pytest.mark.slow
+def test_shipped_default_policy_walks_forward():
+    """The shipped MLP (models/policies/mlp_walking) walks 0.4 m/s for 4 s: upright, > 0.8 m on."""
+    from drake_cassie.experiments.walking_runs import run_walking
+    from drake_cassie.paths import POLICIES_DIR
+    command = [0.4, 0.0, 0.92, 0.0]
+    run = run_walking(f"policy:{POLICIES_DIR / 'mlp_walking'}", [0.0, 4.0], [command, command])
+    assert run.fell_at is None, run.fall_reason
+    assert run.pose_world[-1, 0] - run.pose_world[0, 0] > 0.8
