@@ -100,7 +100,9 @@ class RolloutTask:
         t = 0 (from the home posture at rest otherwise).
       expert_share: when a network drives, the plant gets
         expert_share * expert + (1 - expert_share) * network targets (DAgger's
-        beta mixing); 0 is the network alone.
+        beta mixing); 0 is the network alone. The logged applied_targets
+        (the dataset's past actions) are then the mixed targets, while the
+        driving network's own history holds its unmixed outputs.
     """
 
     iteration: int
