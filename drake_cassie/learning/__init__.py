@@ -8,6 +8,10 @@
   collection in spawned workers;
 * :mod:`~drake_cassie.learning.dataset` -- the aggregated dataset and batches;
 * :mod:`~drake_cassie.learning.dagger` -- the resumable training loop;
+* :mod:`~drake_cassie.learning.refit` -- a long, decaying-rate fit of a run's
+  whole aggregate (warm, or into another architecture), scored on held-out
+  rollouts;
+* :mod:`~drake_cassie.learning.ship` -- copies a checkpoint to models/policies/;
 * :mod:`~drake_cassie.learning.train` -- the command line
   (``python -m drake_cassie.learning.train``).
 """

@@ -137,31 +137,48 @@ def rollout_tasks(config: TrainingConfig, iteration: int,
 
 
 def fit(model: PolicyModel, optimizer: torch.optim.Optimizer, arrays: TrainingArrays,
-        config: TrainingConfig, iteration: int, *, progress: bool = True) -> float:
-    """``config.gradient_steps`` Adam steps of MSE on normalised targets; returns the mean
-    loss of the last 10 % of them."""
+        config: TrainingConfig, iteration: int, *, progress: bool = True,
+        steps: int | None = None, batch_size: int | None = None,
+        scheduler: torch.optim.lr_scheduler.LRScheduler | None = None,
+        seed_stream: int = TRAINING_SEED_STREAM) -> list[float]:
+    """Adam steps of MSE on normalised targets (``config.gradient_steps`` of
+    ``config.batch_size`` unless given; ``scheduler`` stepped after each);
+    returns every step's loss (see :func:`tail_loss`)."""
     network = model.network
-    rng = np.random.default_rng([config.seed, iteration, TRAINING_SEED_STREAM])
+    steps = config.gradient_steps if steps is None else steps
+    batch_size = config.batch_size if batch_size is None else batch_size
+    rng = np.random.default_rng([config.seed, iteration, seed_stream])
     torch.manual_seed(int(rng.integers(2**31)))
     network.train()
     losses = []
-    steps = tqdm(range(config.gradient_steps), desc=f"iteration {iteration} training",
-                 disable=not progress, leave=False)
-    for step in steps:
-        indices = rng.integers(0, arrays.num_samples, size=config.batch_size)
-        observation, history, labels = arrays.batch(indices)
-        obs, hist = network.normalize_inputs(observation, history)
-        loss = torch.mean((network.forward_normalized(obs, hist)
-                           - network.normalize_actions(labels)) ** 2)
+    bar = tqdm(range(steps), desc=f"iteration {iteration} training", disable=not progress,
+               leave=False)
+    for step in bar:
+        indices = rng.integers(0, arrays.num_samples, size=batch_size)
+        loss = batch_loss(network, arrays, indices)
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
+        if scheduler is not None:
+            scheduler.step()
         losses.append(loss.item())
         if step % 50 == 0:
-            steps.set_postfix(loss=f"{losses[-1]:.4f}")
+            bar.set_postfix(loss=f"{losses[-1]:.4f}")
     network.eval()
-    tail = losses[-max(1, len(losses) // 10):]
-    return float(np.mean(tail))
+    return losses
+
+
+def batch_loss(network, arrays: TrainingArrays, indices: np.ndarray) -> torch.Tensor:
+    """Mean squared error of the normalised targets of the samples ``indices``."""
+    observation, history, labels = arrays.batch(indices)
+    obs, hist = network.normalize_inputs(observation, history)
+    return torch.mean((network.forward_normalized(obs, hist)
+                       - network.normalize_actions(labels)) ** 2)
+
+
+def tail_loss(losses: list[float]) -> float:
+    """Mean loss of the last 10 % of the steps (what an iteration reports)."""
+    return float(np.mean(losses[-max(1, len(losses) // 10):]))
 
 
 def _check_config(paths: RunPaths, config: TrainingConfig) -> None:
@@ -240,7 +257,7 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
             if iteration == 0:
                 model.spec.normalization = arrays.fit_normalization()
                 model.network.set_normalization(model.spec.normalization)
-            loss = fit(model, optimizer, arrays, config, iteration, progress=progress)
+            loss = tail_loss(fit(model, optimizer, arrays, config, iteration, progress=progress))
             training_wall = time.perf_counter() - start
             model.spec.training = {
                 "expert": config.expert, "iteration": iteration, "samples": dataset.num_samples,

@@ -81,6 +81,14 @@ class Dataset:
                 kept.rollouts.append(summary)
         return kept
 
+    def select_rollouts(self, indices) -> "Dataset":
+        """A dataset of the rollouts at positions ``indices`` (in the order added)."""
+        kept = Dataset()
+        for i in sorted(set(int(i) for i in indices)):
+            kept._chunks.append(self._chunks[i])
+            kept.rollouts.append(self.rollouts[i])
+        return kept
+
     def save(self, path: Path) -> None:
         """Write atomically (a temporary file renamed over ``path``)."""
         path = Path(path)

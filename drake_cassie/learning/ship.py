@@ -2,12 +2,14 @@
 
     python -m drake_cassie.learning.ship --run-dir runs/walking_mlp --name mlp_walking
         [--iteration N]   (default: the latest)
+        [--refit refits/<name>]   (a refit of iteration N, see learning.refit)
 
-Copies ``<run>/checkpoints/iteration_<N>_samples_<n>.{pt,json}`` to
-``models/policies/<name>.{pt,json}`` and writes ``<name>_training.json``
-(iterations, samples, losses, falls of the network's own rollouts, wall
-times) and ``<name>_training.png`` (loss and on-policy rollout length
-versus training samples) beside it.
+Copies ``<run>/checkpoints/iteration_<N>_samples_<n>.{pt,json}`` (or the
+refit checkpoint) to ``models/policies/<name>.{pt,json}`` and writes
+``<name>_training.json`` (iterations, samples, losses, falls of the
+network's own rollouts, wall times, the refit's record) and
+``<name>_training.png`` (loss and on-policy rollout length versus training
+samples; the refit's loss curves) beside it.
 """
 
 import argparse
@@ -15,15 +17,24 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from drake_cassie.paths import POLICIES_DIR
 
 
 def ship(run_dir: Path, name: str, iteration: int | None = None,
-         destination: Path = POLICIES_DIR) -> Path:
+         destination: Path = POLICIES_DIR, refit: str | None = None) -> Path:
     progress = json.loads((run_dir / "progress.json").read_text())
     records = progress["iterations"]
+    refit_record = None
+    if refit is not None:
+        refits = json.loads((run_dir / "refits.json").read_text())
+        refit_record = next((r for r in refits if r["checkpoint"] == refit), None)
+        if refit_record is None:
+            raise ValueError(f"refit {refit!r} not in {run_dir / 'refits.json'}; it has "
+                             f"{[r['checkpoint'] for r in refits]}")
+        iteration = refit_record["from_iteration"]
     if iteration is None:
         iteration = records[-1]["iteration"]
     chosen = next((r for r in records if r["iteration"] == iteration), None)
@@ -31,16 +42,16 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
         raise ValueError(f"iteration {iteration} not in {run_dir}; it has "
                          f"{[r['iteration'] for r in records]}")
     destination.mkdir(parents=True, exist_ok=True)
-    stem = run_dir / chosen["checkpoint"]
+    stem = run_dir / (chosen["checkpoint"] if refit_record is None else refit)
     for suffix in (".pt", ".json"):
         shutil.copyfile(stem.with_name(stem.name + suffix), destination / f"{name}{suffix}")
     history = [r for r in records if r["iteration"] <= iteration]
     record = {"run_config": json.loads((run_dir / "config.json").read_text()),
               "shipped_iteration": iteration, "samples": chosen["total_samples"],
-              "iterations": history}
+              "iterations": history, "refit": refit_record}
     (destination / f"{name}_training.json").write_text(json.dumps(record, indent=1))
-    figure = Figure(figsize=(7.0, 3.2))
-    loss_axes, length_axes = figure.subplots(1, 2)
+    figure = Figure(figsize=(7.0 if refit_record is None else 10.5, 3.2))
+    loss_axes, length_axes, *refit_axes = figure.subplots(1, 2 if refit_record is None else 3)
     samples = [r["total_samples"] for r in history]
     loss_axes.plot(samples, [r["train_loss"] for r in history], "o-")
     loss_axes.set(xlabel="training samples", ylabel="training loss (normalised MSE)",
@@ -50,6 +61,16 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
                      [r["mean_rollout_duration"] for r in on_policy], "o-")
     length_axes.set(xlabel="training samples", ylabel="mean on-policy rollout (s)",
                     title="DAgger rollouts before a fall")
+    if refit_record is not None:
+        axes, = refit_axes
+        steps = (1 + np.arange(len(refit_record["loss_curve"]))) * (
+            refit_record["steps"] / len(refit_record["loss_curve"]))
+        axes.semilogy(steps, refit_record["loss_curve"], label="training")
+        if refit_record["held_out_curve"] is not None:
+            axes.semilogy(steps, refit_record["held_out_curve"], label="held-out rollouts")
+        axes.set(xlabel="refit step", ylabel="loss (normalised MSE)",
+                 title=f"refit on {refit_record['train_samples']} samples")
+        axes.legend()
     figure.tight_layout()
     figure.savefig(destination / f"{name}_training.png", dpi=100)
     return destination / f"{name}.pt"
@@ -61,8 +82,10 @@ def main(argv=None):
     parser.add_argument("--run-dir", type=Path, required=True)
     parser.add_argument("--name", required=True)
     parser.add_argument("--iteration", type=int, default=None)
+    parser.add_argument("--refit", default=None,
+                        help="a refit checkpoint of the run, e.g. refits/mlp_iteration_052_...")
     args = parser.parse_args(argv)
-    print(f"wrote {ship(args.run_dir, args.name, args.iteration)}")
+    print(f"wrote {ship(args.run_dir, args.name, args.iteration, refit=args.refit)}")
 
 
 if __name__ == "__main__":

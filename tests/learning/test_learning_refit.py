@@ -1,0 +1,74 @@
+"""Refitting a DAgger run's aggregate: warm start, another architecture, held-out rollouts, ship."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from drake_cassie.learning.config import TrainingConfig
+from drake_cassie.learning.dagger import run_training
+from drake_cassie.learning.refit import LOG_EVERY, refit
+from drake_cassie.learning.ship import ship
+from drake_cassie.policy.checkpoint import load_policy
+
+
+
+@pytest.fixture(scope="module")
+def toy_run(tmp_path_factory):
+    """Behaviour cloning of 4 short standing rollouts (one worker)."""
+    run = tmp_path_factory.mktemp("refit") / "run"
+    config = TrainingConfig(expert="standing", seed=7, dagger_iterations=0, expert_rollouts=4,
+                            rollout_duration=2.0, command_hold=2.0, gradient_steps=50,
+                            batch_size=64, num_workers=1)
+    run_training(config, run, progress=False)
+    return run
+
+
+def test_warm_refit_keeps_the_normalisation_and_holds_out_whole_rollouts(toy_run):
+    record = refit(toy_run, steps=2 * LOG_EVERY, batch_size=64, held_out=0.25, progress=False)
+    source = load_policy(toy_run / "policy")
+    refitted = load_policy(toy_run / record.checkpoint)
+    assert record.warm_start and record.architecture == "mlp" and record.from_iteration == 0
+    # One of the four rollouts is held out: its samples are scored, never trained on.
+    assert record.held_out_samples > 0
+    assert record.train_samples + record.held_out_samples == source.spec.training["samples"]
+    assert refitted.spec.training["trained_samples"] == record.train_samples
+    assert len(record.loss_curve) == len(record.held_out_curve) == 2
+    assert np.isfinite(record.held_out_loss)
+    for name, mean in source.spec.normalization.mean.items():
+        np.testing.assert_array_equal(refitted.spec.normalization.mean[name], mean)
+    changed = [not torch.equal(a, b) for a, b in zip(source.network.state_dict().values(),
+                                                     refitted.network.state_dict().values())]
+    assert any(changed)
+    log = json.loads((toy_run / "refits.json").read_text())
+    assert [r["checkpoint"] for r in log].count(record.checkpoint) == 1
+
+
+def test_refit_into_another_architecture_learns_from_scratch(toy_run):
+    """A fresh CNN fitted on the MLP run's data: its training loss falls by more than half."""
+    record = refit(toy_run, architecture="cnn", steps=3 * LOG_EVERY, batch_size=64,
+                   held_out=0.0, progress=False)
+    model = load_policy(toy_run / record.checkpoint)
+    assert not record.warm_start and model.network.uses_encoder
+    assert record.held_out_curve is None and record.held_out_samples == 0
+    assert record.loss_curve[-1] < 0.5 * record.loss_curve[0]
+
+
+def test_refit_and_ship_name_what_is_missing(toy_run, tmp_path):
+    with pytest.raises(ValueError, match="iteration 5 is not in"):
+        refit(toy_run, iteration=5, steps=LOG_EVERY, progress=False)
+    with pytest.raises(ValueError, match="leaves no training rollouts"):
+        refit(toy_run, held_out=1.0, steps=LOG_EVERY, progress=False)
+    with pytest.raises(ValueError, match="refit 'refits/none' not in"):
+        ship(toy_run, "toy", destination=tmp_path, refit="refits/none")
+
+
+def test_ship_copies_a_refit_with_its_record(toy_run, tmp_path):
+    record = refit(toy_run, steps=LOG_EVERY, batch_size=32, held_out=0.25, seed=3,
+                   progress=False)
+    path = ship(toy_run, "toy", destination=tmp_path, refit=record.checkpoint)
+    assert path.read_bytes() == (toy_run / (record.checkpoint + ".pt")).read_bytes()
+    shipped = json.loads((tmp_path / "toy_training.json").read_text())
+    assert shipped["refit"]["checkpoint"] == record.checkpoint
+    assert shipped["shipped_iteration"] == 0 and (tmp_path / "toy_training.png").exists()
