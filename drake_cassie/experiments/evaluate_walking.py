@@ -18,6 +18,7 @@ vy <= 0.08 m/s, z <= 0.02 m, yaw rate <= 0.10 rad/s.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import dataclasses
 import sys
 from pathlib import Path
@@ -47,10 +48,10 @@ def random_command_schedule(rng: np.random.Generator, duration: float,
     return np.array(times), np.array(commands)
 
 
-def settled_window_errors(run: WalkingRun, change_times, settle: float = 1.0,
-                          window: float = 1.0) -> np.ndarray:
-    """(M x 4) errors of 1 s output averages vs command, after ``settle`` s per segment."""
-    errors = []
+def settled_windows(run: WalkingRun, change_times, settle: float = 1.0,
+                    window: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """1 s averages after ``settle`` s per command segment: (commanded, measured), M x 4 each."""
+    commanded, measured = [], []
     end = run.time[-1] if len(run.time) else 0.0
     if run.fell_at is not None:
         end = min(end, run.fell_at)
@@ -60,10 +61,22 @@ def settled_window_errors(run: WalkingRun, change_times, settle: float = 1.0,
         while start + window <= min(t1, end) + 1e-9:
             mask = (run.time > start) & (run.time <= start + window)
             if mask.any():
-                errors.append(run.measured_outputs[mask].mean(axis=0)
-                              - run.command[mask].mean(axis=0))
+                commanded.append(run.command[mask].mean(axis=0))
+                measured.append(run.measured_outputs[mask].mean(axis=0))
             start += window
-    return np.array(errors).reshape(-1, 4)
+    return np.array(commanded).reshape(-1, 4), np.array(measured).reshape(-1, 4)
+
+
+def settled_window_errors(run: WalkingRun, change_times, settle: float = 1.0,
+                          window: float = 1.0) -> np.ndarray:
+    """(M x 4) errors of 1 s output averages vs command, after ``settle`` s per segment."""
+    commanded, measured = settled_windows(run, change_times, settle, window)
+    return measured - commanded
+
+
+# Commanded-speed bins of the tracking-envelope table (m/s).
+ENVELOPE_BINS = {0: [-0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0],  # vx
+                 1: [-0.3, -0.15, 0.0, 0.15, 0.3]}  # vy
 
 
 @dataclasses.dataclass
@@ -71,8 +84,13 @@ class EpisodeResult:
     index: int
     fell_at: float | None
     fall_reason: str | None
-    errors: np.ndarray
+    commanded: np.ndarray  # M x 4 settled 1 s command averages
+    measured: np.ndarray  # M x 4 the measured outputs' averages over the same windows
     real_time_factor: float
+
+    @property
+    def errors(self) -> np.ndarray:
+        return self.measured - self.commanded
 
 
 def _episode(args) -> EpisodeResult:
@@ -85,8 +103,8 @@ def _episode(args) -> EpisodeResult:
     else:
         run = run_walking(actor, times, commands)
         run.save(stem)
-    return EpisodeResult(index, run.fell_at, run.fall_reason,
-                         settled_window_errors(run, times), run.real_time_factor)
+    return EpisodeResult(index, run.fell_at, run.fall_reason, *settled_windows(run, times),
+                         run.real_time_factor)
 
 
 def evaluate(actor: str, episodes: int, duration: float, seed: int, workers: int,
@@ -105,9 +123,32 @@ def summarize(results: list[EpisodeResult]) -> dict:
         "fall_times": [r.fell_at for r in results if r.fell_at is not None],
         "windows": len(errors),
         "rmse": rmse,
+        "envelope": tracking_envelope(results),
         "real_time_factor": float(np.mean([r.real_time_factor for r in results]))
         if results else float("nan"),
     }
+
+
+def tracking_envelope(results: list[EpisodeResult], bins=ENVELOPE_BINS) -> list[dict]:
+    """Per commanded-speed bin (``bins``: channel index -> edges): windows, mean commanded and measured speed, RMSE (m/s)."""
+    if not results:
+        return []
+    commanded = np.concatenate([r.commanded for r in results])
+    measured = np.concatenate([r.measured for r in results])
+    rows = []
+    for i, edges in bins.items():
+        channel = names.OUTPUT_CHANNELS[i]
+        for low, high in zip(edges[:-1], edges[1:]):
+            inside = (commanded[:, i] >= low) & (commanded[:, i] < high + 1e-9 * (high == edges[-1]))
+            if not inside.any():
+                continue
+            error = measured[inside, i] - commanded[inside, i]
+            rows.append({"channel": channel, "low": low, "high": high,
+                         "windows": int(inside.sum()),
+                         "commanded": float(commanded[inside, i].mean()),
+                         "measured": float(measured[inside, i].mean()),
+                         "rmse": float(np.sqrt(np.mean(error ** 2)))})
+    return rows
 
 
 def print_summary(actor: str, summary: dict) -> None:
@@ -121,6 +162,12 @@ def print_summary(actor: str, summary: dict) -> None:
         print(f"{name:>10} {value:8.4f} {target:8.3f} {str(bool(value <= target)):>5}  {unit}")
     print(f"1-s windows: {summary['windows']}, mean real-time factor "
           f"{summary['real_time_factor']:.2f}")
+    print("tracking envelope (settled 1 s windows binned by the commanded speed):")
+    print(f"{'channel':>10} {'bin [m/s]':>14} {'windows':>8} {'commanded':>10} {'measured':>9} "
+          f"{'RMSE':>7}")
+    for row in summary["envelope"]:
+        print(f"{row['channel']:>10} [{row['low']:5.2f}, {row['high']:5.2f}] {row['windows']:8d} "
+              f"{row['commanded']:10.3f} {row['measured']:9.3f} {row['rmse']:7.3f}")
 
 
 PUSH_WALKING_COMMAND = np.array([0.5, 0.0, 0.95, 0.0])
@@ -156,6 +203,14 @@ def push_robustness(actor: str, forces, trials: int, seed: int, workers: int,
     return survived
 
 
+def results_name(actor: str, limit: int = 80) -> str:
+    """A directory name for an actor spec; long specs keep a hash so they stay distinct."""
+    name = actor.replace(":", "_").replace("/", "_")
+    if len(name) <= limit:
+        return name
+    return f"{name[:limit - 9]}_{hashlib.sha1(actor.encode()).hexdigest()[:8]}"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -170,7 +225,7 @@ def main(argv=None) -> int:
                              "0.5 m/s with these forces (N), --push-trials times each")
     parser.add_argument("--push-trials", type=int, default=10)
     args = parser.parse_args(argv)
-    results_dir = args.results / args.actor.replace(":", "_").replace("/", "_")[:80]
+    results_dir = args.results / results_name(args.actor)
     results = evaluate(args.actor, args.episodes, args.duration, args.seed, args.workers,
                        results_dir) if args.episodes > 0 else []
     summary = summarize(results)
