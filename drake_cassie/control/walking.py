@@ -57,6 +57,8 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_cassie import names
 from drake_cassie.robot import cassie_description as facts
+from drake_cassie.control.command_shaping import (WALKING_SLEW_LIMITS, command_at_rest,
+                                                  slew_limit_step)
 from drake_cassie.control.leg_kinematics import IK_JOINTS, LegInverseKinematics, wrap_angle
 from drake_cassie.robot.cassie_plant import CassieConfig, JointPdGains
 from drake_cassie.robot.fixed_point import SolveStandingFixedPoint, sole_center
@@ -112,7 +114,7 @@ class WalkingControllerConfig:
     # Slew-rate limits on the command the gait tracks: vx, vy (m/s^2),
     # z (m/s), yaw rate (rad/s^2).
     command_slew_limits: list[float] = dataclasses.field(
-        default_factory=lambda: [1.0, 0.6, 0.3, 1.5])
+        default_factory=lambda: list(WALKING_SLEW_LIMITS))
     lateral_feedback_scale: float = 1.0
     swing_end_depth: float = 0.01
     footstep_freeze: float = 0.75
@@ -153,6 +155,7 @@ class WalkingController(LeafSystem):
         self._context = plant.CreateDefaultContext()
         self._mass = plant.CalcTotalMass(self._context)
         self._pelvis = plant.GetBodyByName(names.PELVIS_BODY)
+        self._pelvis_z_index = self._pelvis.floating_positions_start() + 6
         self._feet = [plant.GetBodyByName(f) for f in names.FOOT_BODIES]
         self._sole_center = sole_center()
         self._sole_direction = np.subtract(facts.FOOT_SOLE_TOE, facts.FOOT_SOLE_HEEL)
@@ -185,6 +188,10 @@ class WalkingController(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=cfg.policy_period, offset_sec=0.0,
                                                 update=self._update)
         self.DeclareStateOutputPort("motor_position_targets", self._targets)
+
+    def tracked_command(self, context) -> np.ndarray:
+        """The slew-limited command the gait tracked at the last tick (4; command units)."""
+        return context.get_discrete_state(self._memory).value()[22:26].copy()
 
     # ----- helpers -------------------------------------------------------
     def clip_command(self, command) -> np.ndarray:
@@ -225,10 +232,10 @@ class WalkingController(LeafSystem):
         plant.SetPositionsAndVelocities(ctx, x)
         q = x[:plant.num_positions()]
         memory = context.get_discrete_state(self._memory).value().copy()
-        if memory[0] == 0.0:
-            memory[22:26] = [0.0, 0.0, x[6], 0.0]  # start from rest at the current height
-        max_change = np.asarray(cfg.command_slew_limits) * cfg.policy_period
-        memory[22:26] += np.clip(command - memory[22:26], -max_change, max_change)
+        if memory[0] == 0.0:  # start from rest at the current height
+            memory[22:26] = command_at_rest(x[self._pelvis_z_index])
+        memory[22:26] = slew_limit_step(memory[22:26], command, cfg.command_slew_limits,
+                                        cfg.policy_period)
         vx_d, vy_d, z_d, yaw_rate_d = memory[22:26]
         X_WP = plant.EvalBodyPoseInWorld(ctx, self._pelvis)
         yaw = RollPitchYaw(X_WP.rotation()).yaw_angle()

@@ -39,7 +39,7 @@ from tqdm import tqdm
 
 from drake_cassie.learning.config import TrainingConfig, config_from_dict, config_to_dict
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
-from drake_cassie.learning.experts import make_expert
+from drake_cassie.learning.experts import expert_command_slew_limits, make_expert
 from drake_cassie.learning.rollout import RolloutCollector, RolloutData, RolloutTask
 from drake_cassie.policy.checkpoint import (PolicyModel, load_policy, make_policy, save_policy,
                                             spec_for_plant)
@@ -225,7 +225,8 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
         dataset = Dataset()
         spec = spec_for_plant(plant, config.network.architecture,
                               policy_period=config.policy_period,
-                              gait_period=config.gait_period, network=config.network)
+                              gait_period=config.gait_period, network=config.network,
+                              command_slew_limits=expert_command_slew_limits(config.expert))
         model = make_policy(spec, seed=config.seed)
         optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)
         driver = None

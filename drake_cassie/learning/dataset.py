@@ -4,7 +4,8 @@ The dataset keeps what rollouts logged -- raw plant states, tick times,
 commands, applied and expert targets -- per tick, tagged by iteration and
 rollout. Observations are rebuilt from those with the policy's own
 feature code (:mod:`drake_cassie.policy.observation`), so the dataset
-outlives changes of the observation layout.
+outlives changes of the observation layout (the shaped command of a policy
+with command slew limits is recomputed from the raw commands).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from drake_cassie.control.command_shaping import slew_limited_commands
 from drake_cassie.learning.rollout import RolloutData
 from drake_cassie.policy.checkpoint import PolicySpec
 from drake_cassie.policy.observation import (Normalization, StateFeatureExtractor,
@@ -117,6 +119,11 @@ class TrainingArrays:
         self._spec = spec
         self.states = features(data["plant_states"])
         self.commands = data["commands"]
+        limits = spec.observation.command_slew_limits
+        if limits is not None:  # what the policy observes: the command the expert tracked
+            self.commands = slew_limited_commands(
+                self.commands, data["rollout_start"], features.pelvis_height(data["plant_states"]),
+                limits, spec.policy_period)
         yaw = features.yaw(data["plant_states"])
         psi = reference_headings(yaw, self.commands[:, 3], data["rollout_start"],
                                  spec.policy_period)

@@ -65,6 +65,21 @@ def expert_pd_gains(name: str) -> dict | None:
     return walking_pd_gains()
 
 
+def expert_command_slew_limits(name: str) -> list[float] | None:
+    """The slew-rate limits an expert shapes its command with (None: it tracks the raw one).
+
+    A new policy observes its expert's shaped command
+    (``ObservationConfig.command_slew_limits``).
+    """
+    if name != "walking":
+        return None
+    try:
+        from drake_cassie.control.walking import WalkingControllerConfig
+    except ImportError:
+        return None
+    return list(WalkingControllerConfig().command_slew_limits)
+
+
 def check_actor(actor: LeafSystem, plant: MultibodyPlant, policy_period: float, *,
                 name: str = "actor") -> None:
     """Raise ExpertError unless ``actor`` has the actor ports and ticks every ``policy_period``."""

@@ -2,7 +2,7 @@
 
     python -m drake_cassie.learning.refit --run-dir runs/walking_mlp_v2 \\
         [--iteration N] [--architecture mlp|cnn] [--steps 30000] [--batch-size 1024] \\
-        [--learning-rate 1e-3] [--held-out 0.05] [--seed 0] [--quiet]
+        [--learning-rate 1e-3] [--held-out 0.05] [--seed 0] [--fresh] [--quiet]
 
 DAgger trains each iteration for a fixed number of Adam steps at a constant
 learning rate while the aggregate keeps growing with harder (recovery)
@@ -13,10 +13,11 @@ held-out share of whole rollouts (never trained on) as it goes.
 
 * Same architecture as the run (default): warm start from iteration N's
   weights and normalisation.
-* Another architecture (``--architecture cnn`` on an MLP run): a fresh
-  network, normalisation fitted on the run's iteration-0 (expert) data as
-  DAgger does; the DAgger states were visited by the run's own network,
-  labelled by the same expert.
+* Another architecture (``--architecture cnn`` on an MLP run) or
+  ``--fresh``: a new network, normalisation fitted on the run's iteration-0
+  (expert) data as DAgger does, observing the expert's shaped command
+  (:mod:`drake_cassie.control.command_shaping`); the DAgger states were
+  visited by the run's own network, labelled by the same expert.
 
 Writes ``<run>/refits/<architecture>_iteration_<N>_steps_<S>_samples_<n>.{pt,json}``
 and appends a record (losses every ``LOG_EVERY`` steps, held-out loss, wall
@@ -39,6 +40,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, fit,
                                           load_run_config, tail_loss)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
+from drake_cassie.learning.experts import expert_command_slew_limits
 from drake_cassie.policy.checkpoint import load_policy, make_policy, save_policy, spec_for_plant
 from drake_cassie.policy.networks import ARCHITECTURES
 from drake_cassie.policy.observation import StateFeatureExtractor
@@ -95,8 +97,13 @@ def _held_out_loss(network, arrays: TrainingArrays | None, rng) -> float | None:
 
 def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | None = None,
           steps: int = 30000, batch_size: int = 1024, learning_rate: float = 1e-3,
-          held_out: float = 0.05, seed: int = 0, progress: bool = True) -> RefitRecord:
-    """Refit iteration ``iteration`` (default: the last completed) of the run in ``run_dir``."""
+          held_out: float = 0.05, seed: int = 0, fresh: bool = False,
+          progress: bool = True) -> RefitRecord:
+    """Refit iteration ``iteration`` (default: the last completed) of the run in ``run_dir``.
+
+    ``fresh`` (or another ``architecture``) fits a new network instead of
+    warm-starting from the iteration's.
+    """
     if steps < LOG_EVERY or batch_size < 1 or not learning_rate > 0:
         raise ValueError(f"refit needs steps >= {LOG_EVERY}, batch_size >= 1 and a positive "
                          f"learning rate; got {steps}, {batch_size}, {learning_rate}")
@@ -112,7 +119,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     architecture = architecture or config.network.architecture
     if architecture not in ARCHITECTURES:
         raise ValueError(f"architecture must be one of {ARCHITECTURES}; got {architecture!r}")
-    warm_start = architecture == config.network.architecture
+    warm_start = architecture == config.network.architecture and not fresh
 
     torch.set_num_threads(1)
     plant = AddCassie(DiagramBuilder(), config.cassie).plant
@@ -123,7 +130,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     else:
         network_config = dataclasses.replace(config.network, architecture=architecture)
         spec = spec_for_plant(plant, architecture, policy_period=config.policy_period,
-                              gait_period=config.gait_period, network=network_config)
+                              gait_period=config.gait_period, network=network_config,
+                              command_slew_limits=expert_command_slew_limits(config.expert))
         expert_data = dataset.keep_iterations_before(1)
         spec.normalization = TrainingArrays(expert_data, features, spec).fit_normalization()
         model = make_policy(spec, seed=seed)
@@ -160,8 +168,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         "refit": {"steps": steps, "batch_size": batch_size, "learning_rate": learning_rate,
                   "warm_start": warm_start, "held_out_loss": held_curve[-1],
                   "source_architecture": config.network.architecture}})
-    name = (f"{architecture}_iteration_{iteration:03d}_steps_{steps}_samples_"
-            f"{dataset.num_samples:07d}")
+    name = (f"{architecture}{'' if warm_start else '_fresh'}_iteration_{iteration:03d}_steps_"
+            f"{steps}_samples_{dataset.num_samples:07d}")
     checkpoint = paths.root / "refits" / name
     save_policy(model, checkpoint)
     record = RefitRecord(
@@ -193,13 +201,15 @@ def main(argv=None) -> int:
     parser.add_argument("--held-out", type=float, default=0.05,
                         help="share of whole rollouts kept out of training and scored")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--fresh", action="store_true",
+                        help="fit a new network even for the run's own architecture")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:
         record = refit(args.run_dir, iteration=args.iteration, architecture=args.architecture,
                        steps=args.steps, batch_size=args.batch_size,
                        learning_rate=args.learning_rate, held_out=args.held_out, seed=args.seed,
-                       progress=not args.quiet)
+                       fresh=args.fresh, progress=not args.quiet)
     except (ValueError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

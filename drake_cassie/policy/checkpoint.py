@@ -90,7 +90,8 @@ def plant_pd_gains(plant: MultibodyPlant) -> dict[str, list[float]]:
 def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
                    policy_period: float = 0.03, gait_period: float = 0.8,
                    network: NetworkConfig | None = None,
-                   observation: ObservationConfig | None = None) -> PolicySpec:
+                   observation: ObservationConfig | None = None,
+                   command_slew_limits=None) -> PolicySpec:
     """A spec for a new policy of ``plant``: default normalisation, the plant's gains and posture.
 
     The CNN architecture sees ENCODER_HISTORY_DURATION = 2 s of history
@@ -101,7 +102,9 @@ def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
     if observation is None:
         encoder = (int(ENCODER_HISTORY_DURATION / policy_period + 1e-9)
                    if network.architecture == "cnn" else 0)
-        observation = ObservationConfig(gait_period=gait_period, encoder_history_length=encoder)
+        observation = ObservationConfig(
+            gait_period=gait_period, encoder_history_length=encoder,
+            command_slew_limits=None if command_slew_limits is None else list(command_slew_limits))
     nominal = nominal_motor_positions(plant)
     return PolicySpec(network=network, observation=observation,
                       normalization=Normalization.default(nominal),
@@ -218,7 +221,9 @@ def read_spec(path: str | os.PathLike) -> PolicySpec:
         gait_period=float(_get(data, "observation.gait_period", sidecar_path, number)),
         history_length=_get(data, "observation.history_length", sidecar_path, int),
         encoder_history_length=_get(data, "observation.encoder_history_length",
-                                    sidecar_path, int))
+                                    sidecar_path, int),
+        # Absent in checkpoints written before command shaping: the raw command.
+        command_slew_limits=data["observation"].get("command_slew_limits"))
     try:
         observation.validate()
         network.validate(observation)

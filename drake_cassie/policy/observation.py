@@ -159,16 +159,29 @@ class ObservationConfig:
       history_length: past (state, action) pairs in the MLP input (4).
       encoder_history_length: past pairs seen by the CNN encoder (66 =
         2 s at 33 Hz); 0 for the MLP policy.
+      command_slew_limits: None: the command field is the raw command.
+        Otherwise [vx (m/s^2), vy (m/s^2), z (m/s), yaw rate (rad/s^2)]:
+        the command field (and the heading reference's yaw rate) is the
+        command slew-rate limited as the walking expert tracks it
+        (:mod:`drake_cassie.control.command_shaping`), from rest at the
+        pelvis height of the first tick.
     """
 
     gait_period: float = 0.8
     history_length: int = 4
     encoder_history_length: int = 0
+    command_slew_limits: list[float] | None = None
 
     def validate(self) -> None:
         if not (np.isfinite(self.gait_period) and self.gait_period > 0):
             raise ObservationLayoutError(
                 f"gait_period must be a positive number of seconds; got {self.gait_period}")
+        limits = self.command_slew_limits
+        if limits is not None and (len(limits) != len(names.COMMAND_CHANNELS)
+                                   or not all(np.isfinite(v) and v > 0 for v in limits)):
+            raise ObservationLayoutError(
+                f"command_slew_limits must be {len(names.COMMAND_CHANNELS)} positive rates "
+                f"{list(names.COMMAND_CHANNELS)} or None; got {limits}")
         if self.history_length < 0 or self.encoder_history_length < 0:
             raise ObservationLayoutError(
                 f"history lengths must be >= 0; got history_length={self.history_length}, "
@@ -212,6 +225,8 @@ def layout_description(config: ObservationConfig) -> dict:
         "history_length": config.history_length,
         "encoder_history_length": config.encoder_history_length,
         "encoder_input_shape": [config.encoder_history_length, PAIR_SIZE],
+        "command_slew_limits": (None if config.command_slew_limits is None
+                                else [float(v) for v in config.command_slew_limits]),
         "history_padding": "[s_0, nominal_motor_positions] before the first tick",
     }
 
@@ -271,6 +286,7 @@ class StateFeatureExtractor:
         nq = plant.num_positions()
         self.num_states = nq + plant.num_velocities()
         self._quaternion = pelvis.floating_positions_start() + np.arange(4)
+        self._pelvis_z = pelvis.floating_positions_start() + 6
         w_start = nq + pelvis.floating_velocities_start_in_v()
         self._angular_velocity = w_start + np.arange(3)
         self._linear_velocity = w_start + 3 + np.arange(3)
@@ -281,6 +297,10 @@ class StateFeatureExtractor:
         self._joints = np.array([j.position_start() for j in joints]
                                 + [nq + j.velocity_start() for j in joints]
                                 + [j.position_start() for j in passive])
+
+    def pelvis_height(self, x: np.ndarray) -> np.ndarray | float:
+        """Pelvis height above the world origin (m) of one state or a batch."""
+        return np.asarray(x, dtype=float)[..., self._pelvis_z]
 
     def yaw(self, x: np.ndarray) -> np.ndarray | float:
         """Pelvis yaw (rad, z-y-x convention, as ``CassieOutputs``) of one state or a batch."""

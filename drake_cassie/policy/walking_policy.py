@@ -13,7 +13,10 @@ network, holds the new targets in discrete state and pushes the (state,
 action) pair into its history, also discrete state; an initialisation
 event resets a tick counter, and the first tick pads the history with its
 state and the nominal posture and starts the reference heading at its yaw
-(all discrete state). So
+(all discrete state). A policy trained on the shaped command
+(``ObservationConfig.command_slew_limits``) keeps the slew-rate limited
+command in discrete state too, from rest at the first tick's pelvis height,
+and observes it (and integrates its yaw rate) in place of the raw one. So
 a Simulator run is reproducible, and re-initialising the context
 (``Simulator.Initialize``) starts the policy afresh.
 
@@ -37,6 +40,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, LeafSystem
 
 from drake_cassie import names
+from drake_cassie.control.command_shaping import command_at_rest, slew_limit_step
 from drake_cassie.policy.checkpoint import CheckpointError, PolicyModel, load_policy, plant_pd_gains
 from drake_cassie.policy.networks import SingleSampleInference
 from drake_cassie.policy.observation import (PAIR_SIZE, StateFeatureExtractor, flat_observation,
@@ -92,6 +96,9 @@ class WalkingPolicy(LeafSystem):
         self._targets_index = self.DeclareDiscreteState(self._nominal)
         self._heading_index = self.DeclareDiscreteState(1)  # reference heading psi (rad)
         self._ticks_index = self.DeclareDiscreteState(1)  # ticks since initialisation
+        self._slew_limits = spec.observation.command_slew_limits
+        # The shaped command the policy observes (unused without slew limits).
+        self._shaped_command_index = self.DeclareDiscreteState(4)
         self._history_index = self.DeclareDiscreteState(
             np.zeros(max(self._buffer_length, 1) * PAIR_SIZE))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=self.policy_period, offset_sec=0.0,
@@ -107,6 +114,12 @@ class WalkingPolicy(LeafSystem):
         """The (state, action) history buffer (buffer_length, 44), newest first."""
         value = context.get_discrete_state(self._history_index).get_value()
         return np.asarray(value).reshape(-1, PAIR_SIZE)[:self._buffer_length]
+
+    def observed_command(self, context: Context) -> np.ndarray | None:
+        """The shaped command the last tick observed (4), or None for a raw-command policy."""
+        if self._slew_limits is None:
+            return None
+        return np.asarray(context.get_discrete_state(self._shaped_command_index).get_value()).copy()
 
     def ticks(self, context: Context) -> int:
         """Policy ticks since the context was initialised."""
@@ -140,9 +153,14 @@ class WalkingPolicy(LeafSystem):
         if ticks == 0:
             history = initial_history(state, self._nominal, self._buffer_length)
             heading = yaw
+            shaped = command_at_rest(self._features.pelvis_height(x))
         else:
             history = self.history(context)
             heading = context.get_discrete_state(self._heading_index).GetAtIndex(0)
+            shaped = context.get_discrete_state(self._shaped_command_index).get_value()
+        if self._slew_limits is not None:
+            command = slew_limit_step(shaped, command, self._slew_limits, self.policy_period)
+            discrete_state.get_mutable_vector(self._shaped_command_index).SetFromVector(command)
         heading += self.policy_period * command[3]
         heading_error = np.array([wrap_angle(yaw - heading)])
         clock = gait_clock(context.get_time(), self._gait_period)

@@ -71,3 +71,40 @@ def test_nan_command_is_rejected(controller):
     """A NaN in the command raises a ValueError that says so."""
     with pytest.raises(ValueError, match="finite"):
         controller.clip_command([0.0, np.nan, 0.9, 0.0])
+
+
+def test_tracked_command_is_the_shared_slew_limited_command():
+    """The expert tracks exactly what command_shaping computes offline (what policies observe)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_cassie.control.command_shaping import WALKING_SLEW_LIMITS, slew_limited_commands
+    from drake_cassie.diagrams import AddActuatedCassie
+    from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
+
+    builder = DiagramBuilder()
+    actuated = AddActuatedCassie(builder, walking_cassie_config(), WalkingController)
+    command = [0.8, -0.2, 0.85, 0.5]  # a step from rest: every channel ramps
+    source = builder.AddSystem(ConstantVectorSource(command))
+    builder.Connect(source.get_output_port(), actuated.actor.GetInputPort("command"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    plant = actuated.cassie.plant
+    plant_context = plant.GetMyContextFromRoot(root)
+    plant.SetPositions(plant_context, SolveStandingFixedPoint(plant, 0.95).positions)
+    height = plant.GetPositions(plant_context)[6]
+    expert = actuated.actor
+    period = expert._config.policy_period
+    assert list(expert._config.command_slew_limits) == list(WALKING_SLEW_LIMITS)
+    tracked = []
+    for k in range(8):
+        simulator.AdvanceTo(k * period + 1e-6)
+        tracked.append(expert.tracked_command(expert.GetMyContextFromRoot(root)))
+    offline = slew_limited_commands(np.tile(command, (8, 1)), np.zeros(8, int),
+                                    np.full(8, height), WALKING_SLEW_LIMITS, period)
+    tracked = np.array(tracked)
+    np.testing.assert_allclose(tracked[:, [0, 1, 3]], offline[:, [0, 1, 3]], rtol=0, atol=1e-12)
+    # z starts from the height the first tick saw (the plant settles by ~1 um at t = 0).
+    np.testing.assert_allclose(tracked[:, 2], offline[:, 2], rtol=0, atol=1e-5)
+    assert 0.0 < tracked[-1, 0] < command[0]  # still ramping after 8 ticks

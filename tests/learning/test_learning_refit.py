@@ -72,3 +72,28 @@ def test_ship_copies_a_refit_with_its_record(toy_run, tmp_path):
     shipped = json.loads((tmp_path / "toy_training.json").read_text())
     assert shipped["refit"]["checkpoint"] == record.checkpoint
     assert shipped["shipped_iteration"] == 0 and (tmp_path / "toy_training.png").exists()
+
+
+def test_training_observations_use_the_shaped_command_when_the_spec_asks(toy_run):
+    """A spec with slew limits sees the command ramp from rest; one without, the raw command."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_cassie.control.command_shaping import WALKING_SLEW_LIMITS
+    from drake_cassie.learning.dataset import Dataset, TrainingArrays
+    from drake_cassie.policy.checkpoint import spec_for_plant
+    from drake_cassie.policy.observation import StateFeatureExtractor
+    from drake_cassie.robot.cassie_plant import AddCassie
+
+    plant = AddCassie(DiagramBuilder()).plant
+    features = StateFeatureExtractor(plant)
+    dataset = Dataset.load(toy_run / "dataset.npz")
+    raw = TrainingArrays(dataset, features, spec_for_plant(plant))
+    shaped = TrainingArrays(dataset, features,
+                            spec_for_plant(plant, command_slew_limits=WALKING_SLEW_LIMITS))
+    np.testing.assert_array_equal(raw.commands, dataset.arrays()["commands"])
+    first = np.flatnonzero(raw.rollout_start == np.arange(raw.num_samples))
+    heights = features.pelvis_height(dataset.arrays()["plant_states"][first])
+    # Each rollout's first tick moves from rest at its pelvis height toward z_d by <= 9 mm.
+    step = shaped.commands[first, 2] - heights
+    assert np.all(np.abs(step) <= 0.3 * 0.03 + 1e-12)
+    assert np.any(np.abs(shaped.commands[:, 2] - raw.commands[:, 2]) > 1e-3)

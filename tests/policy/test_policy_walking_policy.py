@@ -121,3 +121,28 @@ def test_shipped_default_policy_walks_forward():
     run = run_walking(f"policy:{POLICIES_DIR / 'mlp_walking'}", [0.0, 4.0], [command, command])
     assert run.fell_at is None, run.fall_reason
     assert run.pose_world[-1, 0] - run.pose_world[0, 0] > 0.8
+
+
+def test_policy_with_slew_limits_observes_the_shaped_command(plant):
+    """With command_slew_limits the policy's command ramps as the expert's does, from rest."""
+    from drake_cassie.control.command_shaping import WALKING_SLEW_LIMITS, slew_limited_commands
+
+    model = _model(plant, command_slew_limits=WALKING_SLEW_LIMITS)
+    observed = []
+    walker, simulator, _ = _simulate(
+        model, 0.3, lambda policy, context: observed.append(policy.observed_command(context)))
+    observed = np.array(observed)
+    period = model.spec.policy_period
+    offline = slew_limited_commands(np.tile(COMMAND, (len(observed), 1)),
+                                    np.zeros(len(observed), int), np.zeros(len(observed)),
+                                    WALKING_SLEW_LIMITS, period)
+    for i in (0, 1, 3):  # vx, vy, yaw rate ramp from 0 at their limits
+        np.testing.assert_allclose(observed[:, i], offline[:, i], rtol=0, atol=1e-12)
+    assert observed[0, 0] < COMMAND[0]  # the first tick moved 0.03 m/s toward 0.2 m/s
+    # z starts at the first tick's pelvis height and moves toward z_d at most 0.3 m/s.
+    step = np.diff(np.r_[observed[:, 2], COMMAND[2]])
+    assert np.all(np.abs(step[:-1]) <= WALKING_SLEW_LIMITS[2] * period + 1e-12)
+    assert np.all(step * (COMMAND[2] - observed[0, 2]) >= 0)
+    raw_walker, raw_simulator, _ = _simulate(_model(plant), 0.06)
+    assert raw_walker.actor.observed_command(
+        raw_walker.actor.GetMyContextFromRoot(raw_simulator.get_context())) is None
