@@ -39,7 +39,8 @@ from tqdm import tqdm
 
 from drake_cassie.learning.config import TrainingConfig, config_from_dict, config_to_dict
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
-from drake_cassie.learning.experts import expert_command_slew_limits, make_expert
+from drake_cassie.learning.experts import (expert_command_slew_limits,
+                                           expert_heading_error_limit, make_expert)
 from drake_cassie.learning.rollout import RolloutCollector, RolloutData, RolloutTask
 from drake_cassie.policy.checkpoint import (PolicyModel, load_policy, make_policy, save_policy,
                                             spec_for_plant)
@@ -226,7 +227,8 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
         spec = spec_for_plant(plant, config.network.architecture,
                               policy_period=config.policy_period,
                               gait_period=config.gait_period, network=config.network,
-                              command_slew_limits=expert_command_slew_limits(config.expert))
+                              command_slew_limits=expert_command_slew_limits(config.expert),
+                              heading_error_limit=expert_heading_error_limit(config.expert))
         model = make_policy(spec, seed=config.seed)
         optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)
         driver = None

@@ -126,7 +126,7 @@ class TrainingArrays:
                 limits, spec.policy_period)
         yaw = features.yaw(data["plant_states"])
         psi = reference_headings(yaw, self.commands[:, 3], data["rollout_start"],
-                                 spec.policy_period)
+                                 spec.policy_period, spec.observation.heading_error_limit)
         self.heading_errors = wrap_angle(yaw - psi)[:, None]
         self.clocks = gait_clock(data["times"], spec.observation.gait_period)
         self.applied = data["applied_targets"]

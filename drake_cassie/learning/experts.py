@@ -80,6 +80,21 @@ def expert_command_slew_limits(name: str) -> list[float] | None:
     return list(WalkingControllerConfig().command_slew_limits)
 
 
+def expert_heading_error_limit(name: str) -> float | None:
+    """How far (rad) an expert holds its desired heading from the robot's (None: unbounded).
+
+    A new policy's reference heading is held as close to the pelvis yaw
+    (``ObservationConfig.heading_error_limit``).
+    """
+    if name != "walking":
+        return None
+    try:
+        from drake_cassie.control.walking import WalkingControllerConfig
+    except ImportError:
+        return None
+    return float(WalkingControllerConfig().heading_error_limit)
+
+
 def check_actor(actor: LeafSystem, plant: MultibodyPlant, policy_period: float, *,
                 name: str = "actor") -> None:
     """Raise ExpertError unless ``actor`` has the actor ports and ticks every ``policy_period``."""

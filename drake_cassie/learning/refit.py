@@ -40,7 +40,8 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, fit,
                                           load_run_config, tail_loss)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
-from drake_cassie.learning.experts import expert_command_slew_limits
+from drake_cassie.learning.experts import (expert_command_slew_limits,
+                                           expert_heading_error_limit)
 from drake_cassie.policy.checkpoint import load_policy, make_policy, save_policy, spec_for_plant
 from drake_cassie.policy.networks import ARCHITECTURES
 from drake_cassie.policy.observation import StateFeatureExtractor
@@ -131,7 +132,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         network_config = dataclasses.replace(config.network, architecture=architecture)
         spec = spec_for_plant(plant, architecture, policy_period=config.policy_period,
                               gait_period=config.gait_period, network=network_config,
-                              command_slew_limits=expert_command_slew_limits(config.expert))
+                              command_slew_limits=expert_command_slew_limits(config.expert),
+                              heading_error_limit=expert_heading_error_limit(config.expert))
         expert_data = dataset.keep_iterations_before(1)
         spec.normalization = TrainingArrays(expert_data, features, spec).fit_normalization()
         model = make_policy(spec, seed=seed)

@@ -91,7 +91,8 @@ def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
                    policy_period: float = 0.03, gait_period: float = 0.8,
                    network: NetworkConfig | None = None,
                    observation: ObservationConfig | None = None,
-                   command_slew_limits=None) -> PolicySpec:
+                   command_slew_limits=None,
+                   heading_error_limit: float | None = None) -> PolicySpec:
     """A spec for a new policy of ``plant``: default normalisation, the plant's gains and posture.
 
     The CNN architecture sees ENCODER_HISTORY_DURATION = 2 s of history
@@ -104,7 +105,8 @@ def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
                    if network.architecture == "cnn" else 0)
         observation = ObservationConfig(
             gait_period=gait_period, encoder_history_length=encoder,
-            command_slew_limits=None if command_slew_limits is None else list(command_slew_limits))
+            command_slew_limits=None if command_slew_limits is None else list(command_slew_limits),
+            heading_error_limit=heading_error_limit)
     nominal = nominal_motor_positions(plant)
     return PolicySpec(network=network, observation=observation,
                       normalization=Normalization.default(nominal),
@@ -223,7 +225,8 @@ def read_spec(path: str | os.PathLike) -> PolicySpec:
         encoder_history_length=_get(data, "observation.encoder_history_length",
                                     sidecar_path, int),
         # Absent in checkpoints written before command shaping: the raw command.
-        command_slew_limits=data["observation"].get("command_slew_limits"))
+        command_slew_limits=data["observation"].get("command_slew_limits"),
+        heading_error_limit=data["observation"].get("heading_error_limit"))
     try:
         observation.validate()
         network.validate(observation)

@@ -14,7 +14,12 @@ with n = ``ObservationConfig.history_length`` (4 in the paper) and
   reference heading psi_k = yaw_0 + policy_period * sum_{j<=k} yaw_rate_d_j
   integrated from the commanded yaw rate since the first tick -- the only
   place the heading enters, as a difference, so the observation stays
-  yaw-invariant while the policy can hold a heading as a walking expert does;
+  yaw-invariant while the policy can hold a heading as a walking expert does.
+  With ``ObservationConfig.heading_error_limit`` the reference is held
+  within that many rad of the pelvis yaw after each tick's integration (as
+  the walking expert holds its desired heading near the stance sole's), so
+  a robot that turns slower than commanded does not see an error that
+  grows without bound;
 * ``gait_clock`` (2): [sin, cos](2 pi t_k / gait_period), a time-based phase
   (-), gait period 0.8 s by default;
 * s_k, the robot state (34), only what Cassie's own sensors and state
@@ -165,12 +170,16 @@ class ObservationConfig:
         command slew-rate limited as the walking expert tracks it
         (:mod:`drake_cassie.control.command_shaping`), from rest at the
         pelvis height of the first tick.
+      heading_error_limit: rad; None: the reference heading integrates the
+        yaw-rate command freely. Otherwise it is held within this of the
+        pelvis yaw (the heading error stays in [-limit, limit]).
     """
 
     gait_period: float = 0.8
     history_length: int = 4
     encoder_history_length: int = 0
     command_slew_limits: list[float] | None = None
+    heading_error_limit: float | None = None
 
     def validate(self) -> None:
         if not (np.isfinite(self.gait_period) and self.gait_period > 0):
@@ -182,6 +191,10 @@ class ObservationConfig:
             raise ObservationLayoutError(
                 f"command_slew_limits must be {len(names.COMMAND_CHANNELS)} positive rates "
                 f"{list(names.COMMAND_CHANNELS)} or None; got {limits}")
+        limit = self.heading_error_limit
+        if limit is not None and not (np.isfinite(limit) and 0 < limit <= np.pi):
+            raise ObservationLayoutError(
+                f"heading_error_limit must be in (0, pi] rad or None; got {limit}")
         if self.history_length < 0 or self.encoder_history_length < 0:
             raise ObservationLayoutError(
                 f"history lengths must be >= 0; got history_length={self.history_length}, "
@@ -227,6 +240,8 @@ def layout_description(config: ObservationConfig) -> dict:
         "encoder_input_shape": [config.encoder_history_length, PAIR_SIZE],
         "command_slew_limits": (None if config.command_slew_limits is None
                                 else [float(v) for v in config.command_slew_limits]),
+        "heading_error_limit": (None if config.heading_error_limit is None
+                                else float(config.heading_error_limit)),
         "history_padding": "[s_0, nominal_motor_positions] before the first tick",
     }
 
@@ -404,16 +419,36 @@ def wrap_angle(angle):
 
 
 def reference_headings(yaw: np.ndarray, yaw_rate_commands: np.ndarray,
-                       rollout_start: np.ndarray, policy_period: float) -> np.ndarray:
+                       rollout_start: np.ndarray, policy_period: float,
+                       heading_error_limit: float | None = None) -> np.ndarray:
     """psi_k = yaw_start + policy_period * sum_{start<=j<=k} yaw_rate_d_j, per rollout (rad).
 
     The offline counterpart of the online policy's heading reference;
     ``yaw`` and ``yaw_rate_commands`` are per tick, ``rollout_start`` the
-    index of each tick's first rollout tick.
+    index of each tick's first rollout tick. With ``heading_error_limit``
+    each tick's psi_k is held within it of yaw_k (:func:`limit_heading`).
     """
-    total = np.cumsum(yaw_rate_commands) * policy_period
-    before_start = np.where(rollout_start > 0, total[np.maximum(rollout_start - 1, 0)], 0.0)
-    return yaw[rollout_start] + total - before_start
+    if heading_error_limit is None:
+        total = np.cumsum(yaw_rate_commands) * policy_period
+        before_start = np.where(rollout_start > 0, total[np.maximum(rollout_start - 1, 0)],
+                                0.0)
+        return yaw[rollout_start] + total - before_start
+    psi = np.empty(len(yaw))
+    heading = 0.0
+    for k in range(len(yaw)):
+        if rollout_start[k] == k:
+            heading = float(yaw[k])
+        heading = limit_heading(heading + policy_period * float(yaw_rate_commands[k]),
+                                float(yaw[k]), heading_error_limit)
+        psi[k] = heading
+    return psi
+
+
+def limit_heading(heading: float, yaw: float, limit: float | None) -> float:
+    """The reference heading held within ``limit`` rad of the pelvis yaw (None: unchanged)."""
+    if limit is None:
+        return heading
+    return yaw + min(max(wrap_angle(heading - yaw), -limit), limit)
 
 
 def gather_history(states: np.ndarray, actions: np.ndarray, rollout_start: np.ndarray,

@@ -45,7 +45,7 @@ from drake_cassie.policy.checkpoint import CheckpointError, PolicyModel, load_po
 from drake_cassie.policy.networks import SingleSampleInference
 from drake_cassie.policy.observation import (PAIR_SIZE, StateFeatureExtractor, flat_observation,
                                              gait_clock, initial_history, push_history,
-                                             wrap_angle)
+                                             limit_heading, wrap_angle)
 
 RATIO_TOLERANCE = 1e-9
 
@@ -97,6 +97,7 @@ class WalkingPolicy(LeafSystem):
         self._heading_index = self.DeclareDiscreteState(1)  # reference heading psi (rad)
         self._ticks_index = self.DeclareDiscreteState(1)  # ticks since initialisation
         self._slew_limits = spec.observation.command_slew_limits
+        self._heading_error_limit = spec.observation.heading_error_limit
         # The shaped command the policy observes (unused without slew limits).
         self._shaped_command_index = self.DeclareDiscreteState(4)
         self._history_index = self.DeclareDiscreteState(
@@ -161,7 +162,8 @@ class WalkingPolicy(LeafSystem):
         if self._slew_limits is not None:
             command = slew_limit_step(shaped, command, self._slew_limits, self.policy_period)
             discrete_state.get_mutable_vector(self._shaped_command_index).SetFromVector(command)
-        heading += self.policy_period * command[3]
+        heading = limit_heading(heading + self.policy_period * command[3], yaw,
+                                self._heading_error_limit)
         heading_error = np.array([wrap_angle(yaw - heading)])
         clock = gait_clock(context.get_time(), self._gait_period)
         observation = flat_observation(command, heading_error, clock, state, history,

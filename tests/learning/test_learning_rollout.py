@@ -7,6 +7,7 @@ import pytest
 import torch
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_cassie.control.command_shaping import WALKING_SLEW_LIMITS
 from drake_cassie.control.standing import StandingController
 from drake_cassie.learning.config import CommandBox, TrainingConfig
 from drake_cassie.learning.dagger import rollout_tasks
@@ -35,14 +36,28 @@ def random_policy(plant, tmp_path_factory):
     return save_policy(make_policy(spec, seed=1), tmp_path_factory.mktemp("policy") / "random")
 
 
-def test_offline_observations_reproduce_the_online_targets(plant, random_policy):
-    """Observations rebuilt from a network-driven rollout give back the network's targets (1e-5)."""
-    task = rollout_tasks(CONFIG, 1, random_policy)[0]
+@pytest.fixture(scope="module")
+def shaped_random_policy(plant, tmp_path_factory):
+    """A random MLP observing the slew-limited command and a held heading reference."""
+    spec = spec_for_plant(plant, "mlp", network=NetworkConfig(hidden_sizes=[32, 32]),
+                          command_slew_limits=WALKING_SLEW_LIMITS, heading_error_limit=0.02)
+    return save_policy(make_policy(spec, seed=2), tmp_path_factory.mktemp("policy") / "shaped")
+
+
+@pytest.mark.parametrize("policy_fixture", ["random_policy", "shaped_random_policy"])
+def test_offline_observations_reproduce_the_online_targets(plant, policy_fixture, request):
+    """Observations rebuilt from a network-driven rollout give back the network's targets (1e-5).
+
+    Also for a policy observing the shaped command and a held heading
+    reference: the offline shaping and heading replay what it saw online.
+    """
+    checkpoint = request.getfixturevalue(policy_fixture)
+    task = rollout_tasks(CONFIG, 1, checkpoint)[0]
     rollout = run_rollout(task)
     assert rollout.num_samples == 20 and rollout.fell_at is None
     dataset = Dataset()
     dataset.add(rollout)
-    model = load_policy(random_policy)
+    model = load_policy(checkpoint)
     arrays = TrainingArrays(dataset, StateFeatureExtractor(plant), model.spec)
     observation, history, _ = arrays.batch(np.arange(arrays.num_samples))
     with torch.no_grad():

@@ -10,7 +10,8 @@ from drake_cassie import names
 from drake_cassie.policy.observation import (
     PAIR_SIZE, STATE_SIZE, Normalization, ObservationConfig, ObservationLayoutError,
     StateFeatureExtractor, check_layout_description, flat_observation, gather_history,
-    initial_history, layout_description, push_history, reference_headings, wrap_angle)
+    initial_history, layout_description, limit_heading, push_history, reference_headings,
+    wrap_angle)
 from drake_cassie.robot.cassie_plant import AddCassie
 
 
@@ -112,6 +113,25 @@ def test_reference_heading_integrates_the_yaw_rate_per_rollout():
     psi = reference_headings(yaw, rates, np.array([0, 0, 0, 3, 3]), 0.1)
     np.testing.assert_allclose(psi, [0.2, 0.4, 0.7, -0.95, -0.9])
     assert np.isclose(wrap_angle(3 * np.pi / 2), -np.pi / 2)
+
+
+def test_held_reference_heading_stays_near_the_yaw_and_replays_online():
+    """With a limit the reference never leaves yaw +- limit; offline equals a tick-by-tick replay."""
+    rng = np.random.default_rng(4)
+    yaw = np.cumsum(rng.normal(0.0, 0.02, 40))  # turns slower than commanded
+    rates = np.full(40, 0.6)
+    starts = np.repeat([0, 25], [25, 15])
+    psi = reference_headings(yaw, rates, starts, 0.03, heading_error_limit=0.15)
+    assert np.all(np.abs(wrap_angle(psi - yaw)) <= 0.15 + 1e-12)
+    assert np.isclose(psi[-1] - yaw[-1], 0.15)  # saturated: the command outruns the turn
+    heading = None
+    for k in range(40):
+        heading = yaw[k] if starts[k] == k else heading
+        heading = limit_heading(heading + 0.03 * rates[k], yaw[k], 0.15)
+        assert heading == psi[k]
+    free = reference_headings(yaw, rates, starts, 0.03)
+    assert np.isclose(free[24] - yaw[0], 25 * 0.03 * 0.6)
+    assert limit_heading(1.0, 0.0, None) == 1.0
 
 
 def test_flat_observation_order_and_size():
