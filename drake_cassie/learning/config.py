@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -95,6 +96,11 @@ class TrainingConfig:
       gait_period: s, the gait clock's period.
       network: architecture and sizes.
       cassie: the plant.
+      initial_dataset: path of another run's dataset.npz, or None. Its
+        rollouts (expert-labelled, whoever drove) join iteration 0's data:
+        a new network starts from an earlier run's aggregate.
+      initial_policy: checkpoint path, or None. Iteration 0 fine-tunes it
+        (its spec and normalisation are kept) instead of a fresh network.
     """
 
     expert: str = "standing"
@@ -117,6 +123,8 @@ class TrainingConfig:
     gait_period: float = 0.8
     network: NetworkConfig = dataclasses.field(default_factory=NetworkConfig)
     cassie: CassieConfig = dataclasses.field(default_factory=CassieConfig)
+    initial_dataset: str | None = None
+    initial_policy: str | None = None
 
     def validate(self) -> None:
         if self.expert not in EXPERTS:
@@ -149,6 +157,11 @@ class TrainingConfig:
         if abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(f"policy_period {self.policy_period} s must be a whole number of "
                              f"plant time steps ({self.cassie.time_step} s); ratio {ratio}")
+        for name in ("initial_dataset", "initial_policy"):
+            path = getattr(self, name)
+            if path is not None and not Path(path).with_suffix(
+                    ".npz" if name == "initial_dataset" else ".json").exists():
+                raise ValueError(f"{name} {path} does not exist")
         self.command_box.validate()
         self.cassie.validate()
 

@@ -9,6 +9,10 @@ trained further (warm start, the same optimizer) on the aggregate.
 Normalisation statistics are fitted once, on the iteration-0 data, and then
 frozen (so warm-started weights keep their meaning).
 
+A run may start from an earlier one (``initial_dataset``: its aggregate
+joins iteration 0's data; ``initial_policy``: iteration 0 fine-tunes that
+checkpoint, keeping its normalisation).
+
 Run directory (everything written atomically after each iteration; the
 progress file last, so an interrupted iteration is simply redone)::
 
@@ -224,6 +228,18 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
     features = StateFeatureExtractor(plant)
     if completed == 0:
         dataset = Dataset()
+        if config.initial_dataset is not None:
+            dataset.extend(Dataset.load(Path(config.initial_dataset).with_suffix(".npz")), 0)
+    if completed == 0 and config.initial_policy is not None:
+        model = load_policy(config.initial_policy)
+        if model.spec.network.architecture != config.network.architecture:
+            raise RunDirectoryError(
+                f"initial_policy {config.initial_policy} is a "
+                f"{model.spec.network.architecture}; the run trains a "
+                f"{config.network.architecture}")
+        optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)
+        driver = None
+    elif completed == 0:
         spec = spec_for_plant(plant, config.network.architecture,
                               policy_period=config.policy_period,
                               gait_period=config.gait_period, network=config.network,
@@ -257,7 +273,7 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
                 dataset.add(rollout)
             start = time.perf_counter()
             arrays = TrainingArrays(dataset, features, model.spec)
-            if iteration == 0:
+            if iteration == 0 and config.initial_policy is None:
                 model.spec.normalization = arrays.fit_normalization()
                 model.network.set_normalization(model.spec.normalization)
             loss = tail_loss(fit(model, optimizer, arrays, config, iteration, progress=progress))

@@ -83,6 +83,13 @@ class Dataset:
                 kept.rollouts.append(summary)
         return kept
 
+    def extend(self, other: "Dataset", iteration: int) -> None:
+        """Append ``other``'s rollouts, tagged as rollouts of ``iteration`` of this run."""
+        for chunk, summary in zip(other._chunks, other.rollouts):
+            self._chunks.append(chunk)
+            self.rollouts.append(dataclasses.replace(summary, iteration=iteration))
+        self._cache = None
+
     def select_rollouts(self, indices) -> "Dataset":
         """A dataset of the rollouts at positions ``indices`` (in the order added)."""
         kept = Dataset()

@@ -8,6 +8,7 @@
         [--expert-share-start 0.5] [--expert-share-iterations 10] \\
         [--gradient-steps 2000] [--batch-size 256] [--learning-rate 1e-3] \\
         [--workers 2] [--seed 0] [--policy-period 0.03] [--time-step 0.0005] \\
+        [--initial-dataset runs/other/dataset.npz] [--initial-policy CHECKPOINT]
         [--config training.json] [--quiet]
 
 Iteration 0 clones the noisy expert; each of the ``--iterations`` DAgger
@@ -50,6 +51,7 @@ FLAG_FIELDS = {
     "gradient_steps": "gradient_steps", "batch_size": "batch_size",
     "learning_rate": "learning_rate", "workers": "num_workers", "seed": "seed",
     "policy_period": "policy_period", "time_step": "cassie.time_step",
+    "initial_dataset": "initial_dataset", "initial_policy": "initial_policy",
 }
 
 
@@ -85,6 +87,10 @@ def _parser() -> argparse.ArgumentParser:
             ("policy-period", float, d.policy_period, " s"),
             ("time-step", float, d.cassie.time_step, " s, plant")):
         parser.add_argument(f"--{flag}", type=kind, help=f"default {default}{units}")
+    parser.add_argument("--initial-dataset", type=str, default=None,
+                        help="another run's dataset.npz: its rollouts join iteration 0's data")
+    parser.add_argument("--initial-policy", type=str, default=None,
+                        help="a checkpoint iteration 0 fine-tunes instead of a fresh network")
     parser.add_argument("--command-low", type=float, nargs=4, metavar=("VX", "VY", "Z", "YAW"))
     parser.add_argument("--command-high", type=float, nargs=4, metavar=("VX", "VY", "Z", "YAW"))
     parser.add_argument("--quiet", action="store_true",

@@ -1,5 +1,6 @@
 """Refitting a DAgger run's aggregate: warm start, another architecture, held-out rollouts, ship."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -8,6 +9,7 @@ import torch
 
 from drake_cassie.learning.config import TrainingConfig
 from drake_cassie.learning.dagger import run_training
+from drake_cassie.learning.dataset import Dataset
 from drake_cassie.learning.refit import LOG_EVERY, refit
 from drake_cassie.learning.ship import ship
 from drake_cassie.policy.checkpoint import load_policy
@@ -97,3 +99,27 @@ def test_training_observations_use_the_shaped_command_when_the_spec_asks(toy_run
     step = shaped.commands[first, 2] - heights
     assert np.all(np.abs(step) <= 0.3 * 0.03 + 1e-12)
     assert np.any(np.abs(shaped.commands[:, 2] - raw.commands[:, 2]) > 1e-3)
+
+
+def test_a_run_can_start_from_an_earlier_runs_data_and_policy(toy_run, tmp_path):
+    """initial_dataset joins iteration 0's data; initial_policy is fine-tuned, its stats kept."""
+    source = load_policy(toy_run / "policy")
+    config = TrainingConfig(expert="standing", seed=9, dagger_iterations=0, expert_rollouts=1,
+                            rollout_duration=1.0, command_hold=1.0, gradient_steps=20,
+                            batch_size=32, num_workers=1,
+                            initial_dataset=str(toy_run / "dataset.npz"),
+                            initial_policy=str(toy_run / "policy"))
+    records = run_training(config, tmp_path / "next", progress=False)
+    earlier = Dataset.load(toy_run / "dataset.npz")
+    dataset = Dataset.load(tmp_path / "next" / "dataset.npz")
+    assert len(dataset.rollouts) == len(earlier.rollouts) + 1
+    assert {r.iteration for r in dataset.rollouts} == {0}
+    assert records[0].total_samples == dataset.num_samples > earlier.num_samples
+    tuned = load_policy(tmp_path / "next" / "policy")
+    for name, mean in source.spec.normalization.mean.items():
+        np.testing.assert_array_equal(tuned.spec.normalization.mean[name], mean)
+    assert any(not torch.equal(a, b) for a, b in zip(source.network.state_dict().values(),
+                                                     tuned.network.state_dict().values()))
+    with pytest.raises(ValueError, match="initial_dataset .* does not exist"):
+        run_training(dataclasses.replace(config, initial_dataset=str(tmp_path / "none.npz")),
+                     tmp_path / "other", progress=False)
