@@ -46,9 +46,11 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     for suffix in (".pt", ".json"):
         shutil.copyfile(stem.with_name(stem.name + suffix), destination / f"{name}{suffix}")
     history = [r for r in records if r["iteration"] <= iteration]
-    record = {"run_config": json.loads((run_dir / "config.json").read_text()),
+    run_config = json.loads((run_dir / "config.json").read_text())
+    record = {"run_config": run_config,
               "shipped_iteration": iteration, "samples": chosen["total_samples"],
-              "iterations": history, "refit": refit_record}
+              "iterations": history, "refit": refit_record,
+              "initial_policy": _initial_policy_record(run_config.get("initial_policy"))}
     (destination / f"{name}_training.json").write_text(json.dumps(record, indent=1))
     figure = Figure(figsize=(7.0 if refit_record is None else 10.5, 3.2))
     loss_axes, length_axes, *refit_axes = figure.subplots(1, 2 if refit_record is None else 3)
@@ -74,6 +76,22 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     figure.tight_layout()
     figure.savefig(destination / f"{name}_training.png", dpi=100)
     return destination / f"{name}.pt"
+
+
+def _initial_policy_record(initial_policy: str | None) -> dict | None:
+    """Where a run's starting checkpoint came from: its refit record, if it was a refit."""
+    if initial_policy is None:
+        return None
+    path = Path(initial_policy)
+    refits = path.parent.parent / "refits.json"
+    if path.parent.name == "refits" and refits.exists():
+        checkpoint = f"refits/{path.with_suffix('').name if path.suffix in ('.pt', '.json') else path.name}"
+        for entry in json.loads(refits.read_text()):
+            if entry["checkpoint"] == checkpoint:
+                return {"checkpoint": initial_policy, "refit": entry,
+                        "source_run_config": json.loads(
+                            (path.parent.parent / "config.json").read_text())}
+    return {"checkpoint": initial_policy}
 
 
 def main(argv=None):

@@ -120,6 +120,9 @@ def test_a_run_can_start_from_an_earlier_runs_data_and_policy(toy_run, tmp_path)
         np.testing.assert_array_equal(tuned.spec.normalization.mean[name], mean)
     assert any(not torch.equal(a, b) for a, b in zip(source.network.state_dict().values(),
                                                      tuned.network.state_dict().values()))
+    ship(tmp_path / "next", "next", destination=tmp_path / "shipped")
+    shipped = json.loads((tmp_path / "shipped" / "next_training.json").read_text())
+    assert shipped["initial_policy"] == {"checkpoint": str(toy_run / "policy")}
     with pytest.raises(ValueError, match="initial_dataset .* does not exist"):
         run_training(dataclasses.replace(config, initial_dataset=str(tmp_path / "none.npz")),
                      tmp_path / "other", progress=False)
