@@ -16,6 +16,8 @@ import argparse
 import importlib
 import sys
 
+from drake_cassie.paths import POLICIES_DIR
+
 VERBS = {
     "stand": "drake_cassie.experiments.stand",
     "evaluate-walking": "drake_cassie.experiments.evaluate_walking",
@@ -26,9 +28,12 @@ VERBS = {
 }
 
 
-# The actor the main job identifies: the walking expert, until a shipped
-# learned policy walks without falling (models/policies/mlp_walking does not yet).
-DEFAULT_ACTOR = "expert"
+# The actor the main job identifies: the shipped default learned policy (the
+# paper's question is the closed loop of a policy). It walks the composite
+# excitation as far as the expert does (both fall only in the z channel's
+# last seconds, at the ~1 Hz end of the chirp); "--actor expert" with
+# ``drake-cassie identify`` identifies the expert instead.
+DEFAULT_ACTOR = f"policy:{POLICIES_DIR / 'mlp_walking'}"
 
 
 def run_main_job() -> int:

@@ -114,11 +114,13 @@ def test_non_finite_command_is_rejected(plant, tmp_path):
 
 @pytest.mark.slow
 def test_shipped_default_policy_walks_forward():
-    """The shipped MLP (models/policies/mlp_walking) walks 0.4 m/s for 4 s: upright, > 0.8 m on."""
+    """The main job's default walker (the shipped MLP) walks 0.4 m/s for 4 s: upright, > 0.8 m on."""
+    from drake_cassie.cli import DEFAULT_ACTOR
     from drake_cassie.experiments.walking_runs import run_walking
     from drake_cassie.paths import POLICIES_DIR
+    assert DEFAULT_ACTOR == f"policy:{POLICIES_DIR / 'mlp_walking'}"
     command = [0.4, 0.0, 0.92, 0.0]
-    run = run_walking(f"policy:{POLICIES_DIR / 'mlp_walking'}", [0.0, 4.0], [command, command])
+    run = run_walking(DEFAULT_ACTOR, [0.0, 4.0], [command, command])
     assert run.fell_at is None, run.fall_reason
     assert run.pose_world[-1, 0] - run.pose_world[0, 0] > 0.8
 
