@@ -65,19 +65,26 @@ def expert_pd_gains(name: str) -> dict | None:
     return walking_pd_gains()
 
 
-def expert_command_slew_limits(name: str) -> list[float] | None:
-    """The slew-rate limits an expert shapes its command with (None: it tracks the raw one).
-
-    A new policy observes its expert's shaped command
-    (``ObservationConfig.command_slew_limits``).
-    """
+def _walking_controller_config(name: str):
+    """The walking expert's default WalkingControllerConfig, or None (another expert, or the
+    walking controller not available)."""
     if name != "walking":
         return None
     try:
         from drake_cassie.control.walking import WalkingControllerConfig
     except ImportError:
         return None
-    return list(WalkingControllerConfig().command_slew_limits)
+    return WalkingControllerConfig()
+
+
+def expert_command_slew_limits(name: str) -> list[float] | None:
+    """The slew-rate limits an expert shapes its command with (None: it tracks the raw one).
+
+    A new policy observes its expert's shaped command
+    (``ObservationConfig.command_slew_limits``).
+    """
+    config = _walking_controller_config(name)
+    return None if config is None else list(config.command_slew_limits)
 
 
 def expert_heading_error_limit(name: str) -> float | None:
@@ -86,13 +93,8 @@ def expert_heading_error_limit(name: str) -> float | None:
     A new policy's reference heading is held as close to the pelvis yaw
     (``ObservationConfig.heading_error_limit``).
     """
-    if name != "walking":
-        return None
-    try:
-        from drake_cassie.control.walking import WalkingControllerConfig
-    except ImportError:
-        return None
-    return float(WalkingControllerConfig().heading_error_limit)
+    config = _walking_controller_config(name)
+    return None if config is None else float(config.heading_error_limit)
 
 
 def check_actor(actor: LeafSystem, plant: MultibodyPlant, policy_period: float, *,

@@ -42,6 +42,7 @@ from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, fit
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
 from drake_cassie.learning.experts import (expert_command_slew_limits,
                                            expert_heading_error_limit)
+from drake_cassie.learning.ship import iteration_record
 from drake_cassie.policy.checkpoint import load_policy, make_policy, save_policy, spec_for_plant
 from drake_cassie.policy.networks import ARCHITECTURES
 from drake_cassie.policy.observation import StateFeatureExtractor
@@ -110,13 +111,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
                          f"learning rate; got {steps}, {batch_size}, {learning_rate}")
     paths = RunPaths(Path(run_dir))
     config = load_run_config(paths.root)
-    records = json.loads(paths.progress.read_text())["iterations"]
-    if iteration is None:
-        iteration = records[-1]["iteration"]
-    source = next((r for r in records if r["iteration"] == iteration), None)
-    if source is None:
-        raise ValueError(f"iteration {iteration} is not in {paths.root}; it has "
-                         f"{[r['iteration'] for r in records]}")
+    source = iteration_record(paths.root, iteration)
+    iteration = source["iteration"]
     architecture = architecture or config.network.architecture
     if architecture not in ARCHITECTURES:
         raise ValueError(f"architecture must be one of {ARCHITECTURES}; got {architecture!r}")

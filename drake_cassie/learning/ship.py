@@ -23,6 +23,18 @@ from matplotlib.figure import Figure
 from drake_cassie.paths import POLICIES_DIR
 
 
+def iteration_record(run_dir: Path, iteration: int | None = None) -> dict:
+    """progress.json's record of ``iteration`` (default: the last completed) of a run."""
+    records = json.loads((Path(run_dir) / "progress.json").read_text())["iterations"]
+    if iteration is None:
+        iteration = records[-1]["iteration"]
+    chosen = next((r for r in records if r["iteration"] == iteration), None)
+    if chosen is None:
+        raise ValueError(f"iteration {iteration} is not in {run_dir}; it has "
+                         f"{[r['iteration'] for r in records]}")
+    return chosen
+
+
 def ship(run_dir: Path, name: str, iteration: int | None = None,
          destination: Path = POLICIES_DIR, refit: str | None = None) -> Path:
     progress = json.loads((run_dir / "progress.json").read_text())
@@ -35,12 +47,8 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
             raise ValueError(f"refit {refit!r} not in {run_dir / 'refits.json'}; it has "
                              f"{[r['checkpoint'] for r in refits]}")
         iteration = refit_record["from_iteration"]
-    if iteration is None:
-        iteration = records[-1]["iteration"]
-    chosen = next((r for r in records if r["iteration"] == iteration), None)
-    if chosen is None:
-        raise ValueError(f"iteration {iteration} not in {run_dir}; it has "
-                         f"{[r['iteration'] for r in records]}")
+    chosen = iteration_record(run_dir, iteration)
+    iteration = chosen["iteration"]
     destination.mkdir(parents=True, exist_ok=True)
     stem = run_dir / (chosen["checkpoint"] if refit_record is None else refit)
     for suffix in (".pt", ".json"):
