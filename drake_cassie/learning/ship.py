@@ -60,8 +60,10 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
               "iterations": history, "refit": refit_record,
               "initial_policy": _initial_policy_record(run_config.get("initial_policy"))}
     (destination / f"{name}_training.json").write_text(json.dumps(record, indent=1))
-    figure = Figure(figsize=(7.0 if refit_record is None else 10.5, 3.2))
-    loss_axes, length_axes, *refit_axes = figure.subplots(1, 2 if refit_record is None else 3)
+    # The refit shipped, or the one the run started from (its own panel).
+    shown_refit = refit_record or (record["initial_policy"] or {}).get("refit")
+    figure = Figure(figsize=(7.0 if shown_refit is None else 10.5, 3.2))
+    loss_axes, length_axes, *refit_axes = figure.subplots(1, 2 if shown_refit is None else 3)
     samples = [r["total_samples"] for r in history]
     loss_axes.plot(samples, [r["train_loss"] for r in history], "o-")
     loss_axes.set(xlabel="training samples", ylabel="training loss (normalised MSE)",
@@ -71,15 +73,16 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
                      [r["mean_rollout_duration"] for r in on_policy], "o-")
     length_axes.set(xlabel="training samples", ylabel="mean on-policy rollout (s)",
                     title="DAgger rollouts before a fall")
-    if refit_record is not None:
+    if shown_refit is not None:
         axes, = refit_axes
-        steps = (1 + np.arange(len(refit_record["loss_curve"]))) * (
-            refit_record["steps"] / len(refit_record["loss_curve"]))
-        axes.semilogy(steps, refit_record["loss_curve"], label="training")
-        if refit_record["held_out_curve"] is not None:
-            axes.semilogy(steps, refit_record["held_out_curve"], label="held-out rollouts")
+        steps = (1 + np.arange(len(shown_refit["loss_curve"]))) * (
+            shown_refit["steps"] / len(shown_refit["loss_curve"]))
+        axes.semilogy(steps, shown_refit["loss_curve"], label="training")
+        if shown_refit["held_out_curve"] is not None:
+            axes.semilogy(steps, shown_refit["held_out_curve"], label="held-out rollouts")
         axes.set(xlabel="refit step", ylabel="loss (normalised MSE)",
-                 title=f"refit on {refit_record['train_samples']} samples")
+                 title=f"{'refit' if refit_record else 'starting refit'} on "
+                       f"{shown_refit['train_samples']} samples")
         axes.legend()
     figure.tight_layout()
     figure.savefig(destination / f"{name}_training.png", dpi=100)
