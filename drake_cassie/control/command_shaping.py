@@ -39,9 +39,9 @@ def slew_limited_commands(commands: np.ndarray, rollout_start: np.ndarray,
     """
     commands = np.asarray(commands, dtype=float)
     shaped = np.empty_like(commands)
-    current = None
+    current = None  # the first tick starts a rollout (rollout_start[0] == 0)
     for k in range(len(commands)):
-        if rollout_start[k] == k or current is None:
+        if rollout_start[k] == k:
             current = command_at_rest(pelvis_heights[k])
         current = slew_limit_step(current, commands[k], limits, period)
         shaped[k] = current

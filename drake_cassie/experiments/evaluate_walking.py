@@ -130,7 +130,8 @@ def summarize(results: list[EpisodeResult]) -> dict:
 
 
 def tracking_envelope(results: list[EpisodeResult], bins=ENVELOPE_BINS) -> list[dict]:
-    """Per commanded-speed bin (``bins``: channel index -> edges): windows, mean commanded and measured speed, RMSE (m/s)."""
+    """Per commanded-speed bin (``bins``: channel index -> edges; the last bin includes its
+    upper edge): windows, mean commanded and measured speed, RMSE (m/s)."""
     if not results:
         return []
     commanded = np.concatenate([r.commanded for r in results])
@@ -139,13 +140,15 @@ def tracking_envelope(results: list[EpisodeResult], bins=ENVELOPE_BINS) -> list[
     for i, edges in bins.items():
         channel = names.OUTPUT_CHANNELS[i]
         for low, high in zip(edges[:-1], edges[1:]):
-            inside = (commanded[:, i] >= low) & (commanded[:, i] < high + 1e-9 * (high == edges[-1]))
+            value = commanded[:, i]
+            last = high == edges[-1]
+            inside = (value >= low) & ((value < high) | (last & (value <= high + 1e-9)))
             if not inside.any():
                 continue
-            error = measured[inside, i] - commanded[inside, i]
+            error = measured[inside, i] - value[inside]
             rows.append({"channel": channel, "low": low, "high": high,
                          "windows": int(inside.sum()),
-                         "commanded": float(commanded[inside, i].mean()),
+                         "commanded": float(value[inside].mean()),
                          "measured": float(measured[inside, i].mean()),
                          "rmse": float(np.sqrt(np.mean(error ** 2)))})
     return rows

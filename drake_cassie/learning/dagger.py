@@ -199,6 +199,17 @@ def _check_config(paths: RunPaths, config: TrainingConfig) -> None:
             f"same settings, or use another --run-dir")
 
 
+def new_policy_spec(plant, config: TrainingConfig, architecture: str | None = None):
+    """The spec of a fresh network for ``config``'s run (``architecture`` overrides the run's):
+    the run's rates and network sizes, observing its expert's shaped command and held heading."""
+    network = config.network if architecture is None else dataclasses.replace(
+        config.network, architecture=architecture)
+    return spec_for_plant(plant, network.architecture, policy_period=config.policy_period,
+                          gait_period=config.gait_period, network=network,
+                          command_slew_limits=expert_command_slew_limits(config.expert),
+                          heading_error_limit=expert_heading_error_limit(config.expert))
+
+
 def load_run_config(run_dir: Path) -> TrainingConfig:
     """The config stored in a run directory."""
     return config_from_dict(TrainingConfig, json.loads(RunPaths(Path(run_dir)).config.read_text()))
@@ -230,22 +241,15 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
         dataset = Dataset()
         if config.initial_dataset is not None:
             dataset.extend(Dataset.load(Path(config.initial_dataset).with_suffix(".npz")), 0)
-    if completed == 0 and config.initial_policy is not None:
-        model = load_policy(config.initial_policy)
-        if model.spec.network.architecture != config.network.architecture:
-            raise RunDirectoryError(
-                f"initial_policy {config.initial_policy} is a "
-                f"{model.spec.network.architecture}; the run trains a "
-                f"{config.network.architecture}")
-        optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)
-        driver = None
-    elif completed == 0:
-        spec = spec_for_plant(plant, config.network.architecture,
-                              policy_period=config.policy_period,
-                              gait_period=config.gait_period, network=config.network,
-                              command_slew_limits=expert_command_slew_limits(config.expert),
-                              heading_error_limit=expert_heading_error_limit(config.expert))
-        model = make_policy(spec, seed=config.seed)
+        if config.initial_policy is not None:
+            model = load_policy(config.initial_policy)
+            if model.spec.network.architecture != config.network.architecture:
+                raise RunDirectoryError(
+                    f"initial_policy {config.initial_policy} is a "
+                    f"{model.spec.network.architecture}; the run trains a "
+                    f"{config.network.architecture}")
+        else:
+            model = make_policy(new_policy_spec(plant, config), seed=config.seed)
         optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)
         driver = None
     else:

@@ -38,12 +38,10 @@ import torch
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, fit,
-                                          load_run_config, tail_loss)
+                                          load_run_config, new_policy_spec, tail_loss)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
-from drake_cassie.learning.experts import (expert_command_slew_limits,
-                                           expert_heading_error_limit)
 from drake_cassie.learning.ship import iteration_record
-from drake_cassie.policy.checkpoint import load_policy, make_policy, save_policy, spec_for_plant
+from drake_cassie.policy.checkpoint import load_policy, make_policy, save_policy
 from drake_cassie.policy.networks import ARCHITECTURES
 from drake_cassie.policy.observation import StateFeatureExtractor
 from drake_cassie.robot.cassie_plant import AddCassie
@@ -125,11 +123,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     if warm_start:
         model = load_policy(paths.root / source["checkpoint"])
     else:
-        network_config = dataclasses.replace(config.network, architecture=architecture)
-        spec = spec_for_plant(plant, architecture, policy_period=config.policy_period,
-                              gait_period=config.gait_period, network=network_config,
-                              command_slew_limits=expert_command_slew_limits(config.expert),
-                              heading_error_limit=expert_heading_error_limit(config.expert))
+        spec = new_policy_spec(plant, config, architecture)
         expert_data = dataset.keep_iterations_before(1)
         spec.normalization = TrainingArrays(expert_data, features, spec).fit_normalization()
         model = make_policy(spec, seed=seed)
@@ -146,11 +140,10 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     loss_curve, held_curve = [], []
     blocks = steps // LOG_EVERY
     for block in range(blocks):
-        if progress and block % max(1, blocks // 20) == 0:
-            print(f"refit step {block * LOG_EVERY}/{steps}: train "
-                  f"{loss_curve[-1] if loss_curve else float('nan'):.5f}, held-out "
-                  f"{held_curve[-1] if held_curve and held_curve[-1] is not None else float('nan'):.5f}",
-                  flush=True)
+        if progress and loss_curve and block % max(1, blocks // 20) == 0:
+            held = "-" if held_curve[-1] is None else f"{held_curve[-1]:.5f}"
+            print(f"refit step {block * LOG_EVERY}/{steps}: train {loss_curve[-1]:.5f}, "
+                  f"held-out {held}", flush=True)
         losses = fit(model, optimizer, arrays, fit_config, iteration * 100_000 + block,
                      progress=False, steps=LOG_EVERY, batch_size=batch_size,
                      scheduler=scheduler, seed_stream=REFIT_SEED_STREAM)

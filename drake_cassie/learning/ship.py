@@ -96,7 +96,7 @@ def _initial_policy_record(initial_policy: str | None) -> dict | None:
     path = Path(initial_policy)
     refits = path.parent.parent / "refits.json"
     if path.parent.name == "refits" and refits.exists():
-        checkpoint = f"refits/{path.with_suffix('').name if path.suffix in ('.pt', '.json') else path.name}"
+        checkpoint = f"refits/{path.name.removesuffix('.pt').removesuffix('.json')}"
         for entry in json.loads(refits.read_text()):
             if entry["checkpoint"] == checkpoint:
                 return {"checkpoint": initial_policy, "refit": entry,

@@ -154,12 +154,12 @@ class WalkingPolicy(LeafSystem):
         if ticks == 0:
             history = initial_history(state, self._nominal, self._buffer_length)
             heading = yaw
-            shaped = command_at_rest(self._features.pelvis_height(x))
         else:
             history = self.history(context)
             heading = context.get_discrete_state(self._heading_index).GetAtIndex(0)
-            shaped = context.get_discrete_state(self._shaped_command_index).get_value()
         if self._slew_limits is not None:
+            shaped = (command_at_rest(self._features.pelvis_height(x)) if ticks == 0 else
+                      context.get_discrete_state(self._shaped_command_index).get_value())
             command = slew_limit_step(shaped, command, self._slew_limits, self.policy_period)
             discrete_state.get_mutable_vector(self._shaped_command_index).SetFromVector(command)
         heading = limit_heading(heading + self.policy_period * command[3], yaw,
