@@ -27,7 +27,10 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
 * swing foot: lift-off point to footstep along a smooth horizontal path,
   apex ``swing_apex`` high, aimed 1 cm below the ground, footstep frozen
   after 75 % of the swing, sole yaw turning toward the commanded heading;
-  the aim is moved short by the leg's averaged touchdown miss;
+  the aim is moved short by the leg's averaged touchdown miss, and
+  optionally by a landing model of the swing leg's overshoot
+  (:func:`landing_aim`, ``LANDING_MODEL_SAGITTAL``; off by default: the
+  faster gait it gives falls more, see README);
 * stance leg(s): inverse kinematics that places the pelvis level, at the
   commanded height, with a bounded heading correction, over the current
   stance foot; both legs in double support;
@@ -92,6 +95,28 @@ def walking_cassie_config(**overrides) -> CassieConfig:
     return CassieConfig(pd_gains=walking_pd_gains(), **overrides)
 
 
+# The swing foot's landing, measured at fixed commands (z 0.9 m, vx -0.3 to
+# 0.75 m/s, the default cubic swing path): it lands -0.027 + 0.21 * travel
+# (m) past its aim in the walking direction, travel being aim minus
+# lift-off: a foot that barely moves lands 2.7 cm short, at 0.75 m/s
+# (travel 0.43 m) 6.5 cm long. Lateral misses are < 1 cm.
+LANDING_MODEL_SAGITTAL = {"landing_offset": [-0.027, 0.0], "landing_ratio": [0.21, 0.0]}
+
+
+def landing_aim(lift_off_xy, footstep_xy, R_HW, offset, ratio, limit):
+    """Aim point (m, world xy) whose landing, under the landing model, is the footstep.
+
+    The model, per axis of the planning (heading) frame ``R_HW`` (2 x 2,
+    world to heading): ``landed - aim = offset + ratio * (aim - lift_off)``.
+    Inverted: ``aim - lift_off = (footstep - lift_off - offset) / (1 + ratio)``;
+    the shift from the footstep is clipped to ``limit`` (m) per axis.
+    """
+    lift_off_xy = np.asarray(lift_off_xy, dtype=float)
+    travel = R_HW @ (np.asarray(footstep_xy, dtype=float) - lift_off_xy)
+    shift = travel - (travel - np.asarray(offset, dtype=float)) / (1.0 + np.asarray(ratio))
+    return lift_off_xy + R_HW.T @ (travel - np.clip(shift, -limit, limit))
+
+
 @dataclasses.dataclass
 class WalkingControllerConfig:
     """Timing (s), geometry (m) and gains of the walking controller."""
@@ -128,11 +153,20 @@ class WalkingControllerConfig:
     # touchdown_limit m) and the swing leg aims that much short. As the aim
     # moves, the average settles near half the overshoot: a partial
     # correction (the full one made the gait fragile in the evaluation).
+    # Landing model of the swing foot (see landing_aim): it lands
+    # offset + ratio * travel past its aim, per heading-frame axis
+    # (sagittal, lateral; m and -). Off by default (zeros); measured with
+    # ``python -m drake_cassie.experiments.footstep_accuracy``:
+    # LANDING_MODEL_SAGITTAL.
+    landing_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0])
+    landing_ratio: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0])
+    landing_correction_limit: float = 0.06  # m, largest aim shift per axis
     touchdown_gain: float = 0.1
     touchdown_probe: float = 0.03  # s
     touchdown_limit: float = 0.04  # m
     heading_correction_gain: float = 0.3
     heading_correction_limit: float = 0.1  # rad
+    yaw_rate_lead: float = 0.0  # s, pelvis-yaw target leads by yaw_rate_d * this
     yaw_rate_damping: float = 0.1  # rad of pelvis-yaw target per rad/s of yaw rate
     heading_error_limit: float = 0.15  # rad, desired heading kept this close to the pelvis
     swing_yaw_limit: float = 0.15  # rad, sole heading target relative to pelvis
@@ -192,6 +226,34 @@ class WalkingController(LeafSystem):
     def tracked_command(self, context) -> np.ndarray:
         """The slew-limited command the gait tracked at the last tick (4; command units)."""
         return context.get_discrete_state(self._memory).value()[22:26].copy()
+
+    @property
+    def config(self) -> WalkingControllerConfig:
+        return self._config
+
+    def swing_plan(self, context) -> dict:
+        """The current step's swing plan at the last tick (world frame, m).
+
+        ``step`` (index since launch; -1 before), ``lift_off`` (3, sole centre
+        where the swing foot left the ground), ``footstep`` (3, the ALIP
+        footstep, frozen late in the swing), ``speed_integral`` (m/s).
+        """
+        memory = context.get_discrete_state(self._memory).value()
+        return {"step": int(memory[1]), "lift_off": memory[2:5].copy(),
+                "footstep": memory[5:8].copy(), "speed_integral": float(memory[9])}
+
+    def step_timing(self, time: float) -> tuple[int, float]:
+        """Step index and time into the step (s) at ``time`` (s); index < 0 while launching."""
+        cfg = self._config
+        t = time - cfg.launch_time
+        period = cfg.single_support + cfg.double_support
+        step = int(np.floor(t / period))
+        return step, t - step * period
+
+    def sole_centres(self, plant_context) -> list[np.ndarray]:
+        """World positions (m) of the left and right sole centres."""
+        return [self._plant.EvalBodyPoseInWorld(plant_context, f).multiply(self._sole_center)
+                for f in self._feet]
 
     # ----- helpers -------------------------------------------------------
     def clip_command(self, command) -> np.ndarray:
@@ -324,6 +386,7 @@ class WalkingController(LeafSystem):
             share[stance], share[swing] = 1.0 - r, r
         yaw_rate = plant.EvalBodySpatialVelocityInWorld(ctx, self._pelvis).rotational()[2]
         heading_fix = np.clip(cfg.heading_correction_gain * wrap_angle(psi_d - yaw)
+                              + cfg.yaw_rate_lead * yaw_rate_d
                               - cfg.yaw_rate_damping * (yaw_rate - yaw_rate_d),
                               -cfg.heading_correction_limit, cfg.heading_correction_limit)
         X_WP_desired = RigidTransform(RollPitchYaw(0.0, 0.0, yaw + heading_fix),
@@ -388,6 +451,10 @@ class WalkingController(LeafSystem):
             phase = min(1.0, (tau + cfg.swing_lookahead) / cfg.single_support)
             blend = phase * phase * (3.0 - 2.0 * phase)
             lift_off, footstep = memory[2:5], memory[5:8].copy()
+            if np.any(cfg.landing_offset) or np.any(cfg.landing_ratio):
+                footstep[:2] = landing_aim(lift_off[:2], footstep[:2], R_HW[:2, :2],
+                                           cfg.landing_offset, cfg.landing_ratio,
+                                           cfg.landing_correction_limit)
             footstep[:2] -= R_HW[:2, :2].T @ memory[26 + 2 * swing:28 + 2 * swing]
             ground_z = facts.FOOT_SOLE_RADIUS  # sole centre height on the ground
             target = np.empty(3)
