@@ -319,8 +319,7 @@ class WalkingController(LeafSystem):
         T = cfg.single_support + cfg.double_support
         t = context.get_time() - cfg.launch_time
         launching = t < 0.0
-        step = int(np.floor(t / T))
-        tau = t - step * T
+        step, tau = self.step_timing(context.get_time())
         stance = step % 2  # 0: left stance, 1: right stance
         swing = 1 - stance
         new_step = step != int(memory[1])
