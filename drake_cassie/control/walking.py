@@ -96,10 +96,11 @@ def walking_cassie_config(**overrides) -> CassieConfig:
 
 
 # The swing foot's landing, measured at fixed commands (z 0.9 m, vx -0.3 to
-# 0.75 m/s, the default cubic swing path): it lands -0.027 + 0.21 * travel
-# (m) past its aim in the walking direction, travel being aim minus
-# lift-off: a foot that barely moves lands 2.7 cm short, at 0.75 m/s
-# (travel 0.43 m) 6.5 cm long. Lateral misses are < 1 cm.
+# 0.75 m/s, the default cubic swing path, touchdown_gain 0; see
+# drake_cassie.experiments.footstep_accuracy): it lands -0.026 + 0.21 *
+# travel (m) past its aim in the walking direction, travel being aim minus
+# lift-off: 1.5 cm short stepping in place, 4.1 cm long at 0.5 m/s.
+# Lateral misses are < 1 cm.
 LANDING_MODEL_SAGITTAL = {"landing_offset": [-0.027, 0.0], "landing_ratio": [0.21, 0.0]}
 
 

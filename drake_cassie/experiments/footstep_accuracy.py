@@ -38,36 +38,21 @@ LANDING_PROBE = 0.06  # s into double support at which the landed sole is read
 def walk_fixed_command(actor: str, command, duration: float, settle: float) -> dict:
     """Walk one fixed command under the expert ``actor`` spec; score its steps (see module)."""
     from pydrake.math import RollPitchYaw
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource
 
     from drake_cassie.control.walking import WalkingController
-    from drake_cassie.diagrams import AddActuatedCassie
-    from drake_cassie.experiments.walking_runs import make_actor_factory
-    from drake_cassie.robot.fall_detection import FallDetected, FallMonitor
-    from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
+    from drake_cassie.experiments.walking_runs import build_walking_simulation
+    from drake_cassie.robot.fall_detection import FallDetected
 
     if not actor.startswith("expert"):
         raise ValueError(f"footstep accuracy needs the expert (it plans footsteps); got '{actor}'")
     command = np.asarray(command, dtype=float)
-    make_actor, cassie_config = make_actor_factory(actor)
-    builder = DiagramBuilder()
-    actuated = AddActuatedCassie(builder, cassie_config, make_actor)
-    source = builder.AddNamedSystem("command", ConstantVectorSource(command))
-    builder.Connect(source.get_output_port(), actuated.actor.GetInputPort("command"))
-    diagram = builder.Build()
-    controller: WalkingController = actuated.actor
-    plant = actuated.cassie.plant
-    simulator = Simulator(diagram)
+    loop = build_walking_simulation(actor, [0.0, duration], [command, command])
+    simulator, monitor = loop.simulator, loop.monitor
+    controller: WalkingController = loop.actuated.actor
+    plant = loop.actuated.cassie.plant
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyContextFromRoot(root)
     controller_context = controller.GetMyContextFromRoot(root)
-    plant.SetPositions(plant_context, SolveStandingFixedPoint(
-        plant, float(np.clip(command[2], 0.8, 1.0))).positions)
-    monitor = FallMonitor(diagram, actuated.cassie)
-    simulator.set_monitor(monitor)
-    simulator.Initialize()
     config = controller.config
     period = config.policy_period
     pelvis = plant.GetBodyByName(names.PELVIS_BODY)

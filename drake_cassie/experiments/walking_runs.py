@@ -140,17 +140,21 @@ class PelvisPush(LeafSystem):
         output.set_value([force])
 
 
-def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
-                push=None, meshcat=None, start: str | None = None) -> WalkingRun:
-    """Simulate Cassie under ``actor_spec`` following a zero-order-hold command schedule.
+@dataclasses.dataclass
+class WalkingSimulation:
+    """A closed loop ready to advance: Cassie under an actor, following a command schedule."""
 
-    ``times`` (K,) are the instants (s) at which ``commands`` (K x 4) take
-    effect; the run lasts until ``times[-1]``. ``push`` = (force_W (3, N),
-    start s, duration s) applies a pelvis push. ``start`` is "fixed_point"
-    (the standing equilibrium at the first commanded height; the expert's
-    default) or "home" (the model's home keyframe, where learned policies
-    start their training rollouts; their default).
-    """
+    simulator: Simulator
+    diagram: object
+    actuated: object  # ActuatedCassie handles (cassie, actor)
+    monitor: FallMonitor
+    schedule: PiecewisePolynomial  # the zero-order-hold command schedule
+    visualizer: object | None
+
+
+def build_walking_simulation(actor_spec: str, times, commands, *, push=None, meshcat=None,
+                             start: str | None = None) -> WalkingSimulation:
+    """The closed loop of :func:`run_walking`, initialised at its start and not yet advanced."""
     times = np.asarray(times, dtype=float)
     commands = np.asarray(commands, dtype=float)
     if commands.ndim != 2 or commands.shape[1] != 4 or len(times) != len(commands):
@@ -186,14 +190,32 @@ def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
     monitor = FallMonitor(diagram, actuated.cassie)
     simulator.set_monitor(monitor)
     simulator.Initialize()
-    outputs_context = actuated.cassie.outputs.GetMyContextFromRoot(root)
-    measured_port = actuated.cassie.measured_outputs
-    pose_port = actuated.cassie.pose_world
+    return WalkingSimulation(simulator, diagram, actuated, monitor, schedule, visualizer)
+
+
+def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
+                push=None, meshcat=None, start: str | None = None) -> WalkingRun:
+    """Simulate Cassie under ``actor_spec`` following a zero-order-hold command schedule.
+
+    ``times`` (K,) are the instants (s) at which ``commands`` (K x 4) take
+    effect; the run lasts until ``times[-1]``. ``push`` = (force_W (3, N),
+    start s, duration s) applies a pelvis push. ``start`` is "fixed_point"
+    (the standing equilibrium at the first commanded height; the expert's
+    default) or "home" (the model's home keyframe, where learned policies
+    start their training rollouts; their default).
+    """
+    loop = build_walking_simulation(actor_spec, times, commands, push=push, meshcat=meshcat,
+                                    start=start)
+    simulator, monitor, schedule, visualizer = (loop.simulator, loop.monitor, loop.schedule,
+                                                loop.visualizer)
+    cassie = loop.actuated.cassie
+    outputs_context = cassie.outputs.GetMyContextFromRoot(simulator.get_mutable_context())
+    measured_port, pose_port = cassie.measured_outputs, cassie.pose_world
     log_t, log_u, log_y, log_p = [], [], [], []
     if visualizer is not None:
         visualizer.StartRecording()
     start = time.perf_counter()
-    duration = float(times[-1])
+    duration = float(np.asarray(times, dtype=float)[-1])
     try:
         for t in np.arange(log_period, duration + 1e-9, log_period):
             monitor.advance(simulator, t)

@@ -19,7 +19,7 @@ def test_aim_lands_on_the_footstep_under_the_model(yaw):
     R = _heading(yaw)
     offset, ratio = np.array([-0.027, 0.01]), np.array([0.21, 0.05])
     for _ in range(20):
-        lift_off, footstep = rng.uniform(-1, 1, 2), None
+        lift_off = rng.uniform(-1, 1, 2)
         footstep = lift_off + R.T @ rng.uniform([-0.3, -0.2], [0.3, 0.2])
         aim = landing_aim(lift_off, footstep, R, offset, ratio, limit=1.0)
         landed_H = R @ (aim - lift_off) * (1 + ratio) + offset
