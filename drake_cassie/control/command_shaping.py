@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 # What the walking expert tracks (WalkingControllerConfig.command_slew_limits).
-WALKING_SLEW_LIMITS = (1.0, 0.6, 0.3, 1.5)
+WALKING_SLEW_LIMITS = (1.0, 0.6, 0.2, 1.5)
 
 
 def command_at_rest(pelvis_height: float) -> np.ndarray:

@@ -126,10 +126,14 @@ class WalkingControllerConfig:
     single_support: float = 0.30
     double_support: float = 0.10
     half_step_width: float = 0.15
-    centre_line_guard: float = 0.05
+    # Closest the footstep comes to the predicted CoM on the stepping leg's
+    # side (m; negative: it may cross by that much). A 5 cm guard let a
+    # lateral-velocity error grow step by step until the next outer step
+    # lay beyond the hip-roll limit (the evaluation's falls).
+    centre_line_guard: float = -0.03
     max_step: float = 0.5
     swing_apex: float = 0.10
-    sagittal_feedback_scale: float = 0.5
+    sagittal_feedback_scale: float = 0.75
     stance_lookahead: float = 0.03  # s
     swing_lookahead: float = 0.015  # s, swing target evaluated this far ahead
     # Share of the sole's tilt the stance foot motor corrects each period:
@@ -156,21 +160,32 @@ class WalkingControllerConfig:
     # correction (the full one made the gait fragile in the evaluation).
     # Landing model of the swing foot (see landing_aim): it lands
     # offset + ratio * travel past its aim, per heading-frame axis
-    # (sagittal, lateral; m and -). Off by default (zeros); measured with
+    # (sagittal, lateral; m and -); zeros turn it off. Measured with
     # ``python -m drake_cassie.experiments.footstep_accuracy``:
     # LANDING_MODEL_SAGITTAL.
-    landing_offset: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0])
-    landing_ratio: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0])
+    landing_offset: list[float] = dataclasses.field(
+        default_factory=lambda: list(LANDING_MODEL_SAGITTAL["landing_offset"]))
+    landing_ratio: list[float] = dataclasses.field(
+        default_factory=lambda: list(LANDING_MODEL_SAGITTAL["landing_ratio"]))
     landing_correction_limit: float = 0.06  # m, largest aim shift per axis
     touchdown_gain: float = 0.1
     touchdown_probe: float = 0.03  # s
     touchdown_limit: float = 0.04  # m
-    heading_correction_gain: float = 0.3
+    # Stance-hip heading loop: a weak one. With gain 0.3 and yaw-rate
+    # damping 0.1 the stance hip fought the pelvis yaw the swing leg
+    # induces and spun the stance foot (slip up to 0.4 m/s at 1 m/s).
+    heading_correction_gain: float = 0.05
     heading_correction_limit: float = 0.1  # rad
-    yaw_rate_lead: float = 0.0  # s, pelvis-yaw target leads by yaw_rate_d * this
-    yaw_rate_damping: float = 0.1  # rad of pelvis-yaw target per rad/s of yaw rate
+    yaw_rate_lead: float = 0.03  # s, pelvis-yaw target leads by yaw_rate_d * this
+    # s: the footstep's momentum target is the commanded velocity in the
+    # heading frame this far ahead (turned by yaw_rate_d * this), so a
+    # turning gait does not drift sideways from the heading it lags.
+    # Measured without it: vy error = -0.21 s * vx * yaw rate.
+    turn_velocity_lead: float = 0.21
+    yaw_rate_damping: float = 0.0  # rad of pelvis-yaw target per rad/s of yaw rate
     heading_error_limit: float = 0.15  # rad, desired heading kept this close to the pelvis
     swing_yaw_limit: float = 0.15  # rad, sole heading target relative to pelvis
+    swing_yaw_lead: float = 0.2  # s, the swing sole turns to the desired heading this far ahead
     fixed_point_heights: list[float] = dataclasses.field(
         default_factory=lambda: [0.80, 0.85, 0.90, 0.95, 1.00])
     launch_time: float = 0.4  # s of double support before the first step
@@ -317,7 +332,6 @@ class WalkingController(LeafSystem):
             d = X_WF.rotation().matrix() @ self._sole_direction
             soles_yaw.append(float(np.arctan2(d[1], d[0])))
 
-        T = cfg.single_support + cfg.double_support
         t = context.get_time() - cfg.launch_time
         launching = t < 0.0
         step, tau = self.step_timing(context.get_time())
@@ -426,8 +440,13 @@ class WalkingController(LeafSystem):
             periodic = mH * cfg.half_step_width * omega * sh / (1.0 + ch)
             # Next stance is the swing leg: at the end of a left stance the
             # CoM moves right (lateral momentum below the commanded one).
-            Ls_des = mH * (cfg.sagittal_speed_gain * vx_d + memory[9])
-            Ll_des = mH * vy_d + (-periodic if swing == 0 else periodic)
+            v_des = np.array([cfg.sagittal_speed_gain * vx_d, vy_d])
+            if cfg.turn_velocity_lead:
+                turn = yaw_rate_d * cfg.turn_velocity_lead
+                v_des = np.array([[np.cos(turn), -np.sin(turn)],
+                                  [np.sin(turn), np.cos(turn)]]) @ v_des
+            Ls_des = mH * (v_des[0] + memory[9])
+            Ll_des = mH * v_des[1] + (-periodic if swing == 0 else periodic)
             # x0: CoM relative to the new foot at the start of its stance:
             # the periodic-gait value plus feedback on the predicted momentum
             # error (scale 1 would be ALIP deadbeat).
@@ -469,7 +488,7 @@ class WalkingController(LeafSystem):
             else:
                 r = 2.0 * phase - 1.0
                 target[2] = z_apex + (z_end - z_apex) * r * r * (3.0 - 2.0 * r)
-            yaw_swing = yaw + np.clip(wrap_angle(psi_d + 0.5 * yaw_rate_d * T - yaw),
+            yaw_swing = yaw + np.clip(wrap_angle(psi_d + yaw_rate_d * cfg.swing_yaw_lead - yaw),
                                       -cfg.swing_yaw_limit, cfg.swing_yaw_limit)
             ik = self._ik[swing]
             ik.set_pelvis_and_springs(X_WP, q[self._spring_q[swing]])

@@ -40,7 +40,8 @@ def test_landing_model_puts_the_stepping_foot_on_its_footstep():
     """At 0.5 m/s the plain swing lands ~4 cm long; aimed by the model, within 1 cm."""
     from drake_cassie.experiments.footstep_accuracy import walk_fixed_command
     misses = {}
-    for name, overrides in (("plain", {}), ("model", LANDING_MODEL_SAGITTAL)):
+    plain = {"landing_offset": [0.0, 0.0], "landing_ratio": [0.0, 0.0]}
+    for name, overrides in (("plain", plain), ("model", LANDING_MODEL_SAGITTAL)):
         actor = "expert:" + json.dumps({"touchdown_gain": 0.0, **overrides})
         result = walk_fixed_command(actor, [0.5, 0.0, 0.9, 0.0], duration=6.0, settle=3.0)
         assert result["fell_at"] is None
