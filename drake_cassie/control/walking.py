@@ -27,10 +27,13 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
 * swing foot: lift-off point to footstep along a smooth horizontal path,
   apex ``swing_apex`` high, aimed 1 cm below the ground, footstep frozen
   after 75 % of the swing, sole yaw turning toward the commanded heading;
-  the aim is moved short by the leg's averaged touchdown miss, and
-  optionally by a landing model of the swing leg's overshoot
-  (:func:`landing_aim`, ``LANDING_MODEL_SAGITTAL``; off by default: the
-  faster gait it gives falls more, see README);
+  the aim is moved by a measured landing model of the swing leg's
+  overshoot (:func:`landing_aim`, ``LANDING_MODEL_SAGITTAL``) and short by
+  the leg's averaged touchdown miss;
+* the footstep's momentum target is the commanded velocity turned by the
+  yaw-rate command over ``turn_velocity_lead`` (the velocity a step plans
+  for is walked while the heading frame turns); the inner footstep may
+  cross the predicted CoM's line by ``-centre_line_guard``;
 * stance leg(s): inverse kinematics that places the pelvis level, at the
   commanded height, with a bounded heading correction, over the current
   stance foot; both legs in double support;
@@ -42,8 +45,9 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
   the weight (ramped in double support);
 * heading: the desired heading integrates the yaw-rate command, held
   within ``heading_error_limit`` of the stance sole's heading; the stance
-  hip yaw corrects a bounded share of the error, the swing sole turns
-  toward it;
+  hip yaw corrects a small share of the error plus a yaw-rate
+  feed-forward (a stronger loop spun the stance foot), the swing sole
+  turns toward it;
 * leg IK on the plant with the measured spring deflections
   (:mod:`drake_cassie.control.leg_kinematics`).
 """

@@ -41,6 +41,19 @@ def test_turning_changes_heading_with_the_commanded_sign():
 
 
 @pytest.mark.slow
+def test_turning_while_walking_keeps_the_velocity_along_the_heading():
+    """0.6 m/s turning left at 0.5 rad/s: without turn_velocity_lead the gait drifts right of
+    its heading (vy error -0.21 s x vx x yaw rate, measured); the default lead halves it."""
+    vy = {}
+    for name, spec in (("no lead", 'expert:{"turn_velocity_lead": 0.0}'), ("default", "expert")):
+        run = run_walking(spec, *constant([0.6, 0.0, 0.95, 0.5], 8.0))
+        assert run.fell_at is None, run.fall_reason
+        vy[name] = run.measured_outputs[run.time > 3.0, 1].mean()
+    assert vy["no lead"] < -0.025
+    assert abs(vy["default"]) < 0.5 * abs(vy["no lead"])
+
+
+@pytest.mark.slow
 def test_lower_height_command_lowers_the_pelvis():
     """Height command 0.82 m: after 3 s the pelvis is within 2 cm of it, walking in place."""
     run = run_walking("expert", *constant([0.0, 0.0, 0.82, 0.0], 3.0))
