@@ -11,6 +11,9 @@
 * :mod:`~drake_cassie.learning.refit` -- a long, decaying-rate fit of a run's
   whole aggregate (warm, or into another architecture), scored on held-out
   rollouts;
+* :mod:`~drake_cassie.learning.relabel` -- replays a dataset's rollouts through
+  the expert as it is now, so a retuned expert relabels the states already
+  visited;
 * :mod:`~drake_cassie.learning.ship` -- copies a checkpoint to models/policies/;
 * :mod:`~drake_cassie.learning.train` -- the command line
   (``python -m drake_cassie.learning.train``).

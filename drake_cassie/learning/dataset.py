@@ -98,6 +98,24 @@ class Dataset:
             kept.rollouts.append(self.rollouts[i])
         return kept
 
+    def rollout_arrays(self) -> list[dict[str, np.ndarray]]:
+        """Each rollout's arrays (keys ``ARRAYS``), in the order added."""
+        return [dict(c) for c in self._chunks]
+
+    def with_expert_targets(self, labels: list[np.ndarray]) -> "Dataset":
+        """The same rollouts with new labels (one (K, 10) array per rollout, in order)."""
+        if len(labels) != len(self._chunks):
+            raise ValueError(f"{len(labels)} label arrays for {len(self._chunks)} rollouts")
+        out = Dataset()
+        for chunk, summary, new in zip(self._chunks, self.rollouts, labels):
+            new = np.asarray(new, dtype=float)
+            if new.shape != chunk["expert_targets"].shape:
+                raise ValueError(f"rollout {summary.iteration}/{summary.index}: labels of shape "
+                                 f"{new.shape}; expected {chunk['expert_targets'].shape}")
+            out._chunks.append(dict(chunk, expert_targets=new))
+            out.rollouts.append(summary)
+        return out
+
     def save(self, path: Path) -> None:
         """Write atomically (a temporary file renamed over ``path``)."""
         path = Path(path)
