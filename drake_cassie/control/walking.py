@@ -154,6 +154,12 @@ class WalkingControllerConfig:
     footstep_freeze: float = 0.75
     speed_integral_gain: float = 1.0
     speed_integral_limit: float = 1.0  # m/s
+    # Integrate the speed error while the tracked vx is still slewing to a
+    # new command (False: only once it has reached it -- conditional
+    # integration, so a ramp's lag does not wind up an overshoot; measured
+    # in README: 0 falls but vx RMSE 0.17, the gait needs the integral to
+    # reach speed).
+    speed_integral_during_slew: bool = True
     # Touchdown correction: the swing foot lands past its footstep (leg
     # momentum, the pelvis carrying the foot while a target is held; about
     # 7 cm at 0.5 m/s). The miss of the planned footstep, measured
@@ -364,9 +370,10 @@ class WalkingController(LeafSystem):
         c, s = np.cos(psi_d), np.sin(psi_d)
         R_HW = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])  # world -> planning frame
         v_H = R_HW @ com_v
-        memory[9] = np.clip(memory[9] + cfg.speed_integral_gain * (vx_d - v_H[0])
-                            * cfg.policy_period, -cfg.speed_integral_limit,
-                            cfg.speed_integral_limit)
+        if cfg.speed_integral_during_slew or abs(vx_d - command[0]) < 1e-9:
+            memory[9] = np.clip(memory[9] + cfg.speed_integral_gain * (vx_d - v_H[0])
+                                * cfg.policy_period, -cfg.speed_integral_limit,
+                                cfg.speed_integral_limit)
 
         in_single_support = tau < cfg.single_support and not launching
         if (not launching and step > 0 and memory[30] != step

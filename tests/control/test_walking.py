@@ -121,3 +121,46 @@ def test_tracked_command_is_the_shared_slew_limited_command():
     # z starts from the height the first tick saw (the plant settles by ~1 um at t = 0).
     np.testing.assert_allclose(tracked[:, 2], offline[:, 2], rtol=0, atol=1e-5)
     assert 0.0 < tracked[-1, 0] < command[0]  # still ramping after 8 ticks
+
+
+def _speed_integral_while_ramping(config):
+    """Speed integral (m/s) and tracked vx at each tick of 1.2 s from rest toward 0.9 m/s."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_cassie.diagrams import AddActuatedCassie
+    from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
+
+    builder = DiagramBuilder()
+    actuated = AddActuatedCassie(builder, walking_cassie_config(),
+                                 lambda plant: WalkingController(plant, config))
+    source = builder.AddSystem(ConstantVectorSource([0.9, 0.0, 0.95, 0.0]))
+    builder.Connect(source.get_output_port(), actuated.actor.GetInputPort("command"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    plant = actuated.cassie.plant
+    plant.SetPositions(plant.GetMyContextFromRoot(root),
+                       SolveStandingFixedPoint(plant, 0.95).positions)
+    expert = actuated.actor
+    rows = []
+    for k in range(40):
+        simulator.AdvanceTo(k * config.policy_period + 1e-6)
+        context = expert.GetMyContextFromRoot(root)
+        rows.append((expert.swing_plan(context)["speed_integral"],
+                     expert.tracked_command(context)[0]))
+    return np.array(rows)
+
+
+def test_speed_integral_can_wait_for_the_ramp_to_end():
+    """speed_integral_during_slew=False: the integral stays 0 while the tracked vx ramps (1 m/s^2,
+    0.9 s) and starts once it has reached the command; the default integrates throughout."""
+    from drake_cassie.control.walking import WalkingControllerConfig
+
+    paused = _speed_integral_while_ramping(WalkingControllerConfig(speed_integral_during_slew=False))
+    ramping = paused[:, 1] < 0.9 - 1e-9
+    assert ramping[:20].all() and not ramping[-5:].any()
+    assert np.all(paused[ramping, 0] == 0.0)
+    assert abs(paused[-1, 0]) > 1e-3
+    default = _speed_integral_while_ramping(WalkingControllerConfig())
+    assert np.abs(default[ramping, 0]).max() > 1e-2
