@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import multiprocessing
 import shutil
 import sys
@@ -36,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_cassie.learning.config import TrainingConfig, config_from_dict, config_to_dict
+from drake_cassie.learning.config import TrainingConfig
 from drake_cassie.learning.dagger import RunPaths, _write_json, load_run_config
 from drake_cassie.learning.dataset import Dataset
 from drake_cassie.learning.experts import expert_command_slew_limits, make_expert
@@ -96,9 +95,9 @@ class RelabelRecord:
 _worker_replay: ExpertReplay | None = None
 
 
-def _init_worker(config_dict: dict) -> None:
+def _init_worker(config: TrainingConfig) -> None:
     global _worker_replay
-    _worker_replay = ExpertReplay(config_from_dict(TrainingConfig, config_dict))
+    _worker_replay = ExpertReplay(config)
 
 
 def _relabel_chunk(chunk: dict[str, np.ndarray]) -> np.ndarray:
@@ -117,14 +116,13 @@ def relabel(run_dir: Path, out_dir: Path, *, workers: int = 2,
     dataset = Dataset.load(source.dataset)
     chunks = dataset.rollout_arrays()
     start = time.perf_counter()
-    config_dict = json.loads(json.dumps(config_to_dict(config)))
     if workers <= 1:
-        _init_worker(config_dict)
+        _init_worker(config)
         results = map(_relabel_chunk, chunks)
         pool = None
     else:
         pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_init_worker,
-                                                         initargs=(config_dict,))
+                                                         initargs=(config,))
         results = pool.imap(_relabel_chunk, chunks, chunksize=4)
     if progress:
         from tqdm import tqdm
