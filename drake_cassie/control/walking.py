@@ -58,6 +58,7 @@ import logging
 import time
 
 import numpy as np
+from scipy.interpolate import RegularGridInterpolator
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
@@ -152,6 +153,18 @@ class WalkingControllerConfig:
     lateral_feedback_scale: float = 1.0
     swing_end_depth: float = 0.01
     footstep_freeze: float = 0.75
+    # Speed feed-forward (m/s) added to the footstep's sagittal momentum
+    # target, bilinear in the tracked (vx_d, z_d) over the grid
+    # speed_feedforward_vx x speed_feedforward_z (rows: heights): what the
+    # speed integral settles to at fixed commands, so a new speed is not
+    # reached by winding the integral up (it then corrects the residual).
+    # Measured with ``python -m drake_cassie.experiments.footstep_accuracy``;
+    # an empty table turns it off.
+    speed_feedforward_vx: list[float] = dataclasses.field(
+        default_factory=lambda: [-0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0])
+    speed_feedforward_z: list[float] = dataclasses.field(
+        default_factory=lambda: [0.80, 0.85, 0.90, 0.95, 1.00])
+    speed_feedforward: list[list[float]] = dataclasses.field(default_factory=list)
     speed_integral_gain: float = 1.0
     speed_integral_limit: float = 1.0  # m/s
     # Integrate the speed error while the tracked vx is still slewing to a
@@ -231,6 +244,15 @@ class WalkingController(LeafSystem):
         fps = [SolveStandingFixedPoint(plant, h) for h in cfg.fixed_point_heights]
         self._fp_heights = np.asarray(cfg.fixed_point_heights)
         self._fp_torques = np.array([fp.motor_torques for fp in fps])
+        self._speed_feedforward = None
+        if cfg.speed_feedforward:
+            table = np.asarray(cfg.speed_feedforward, dtype=float)
+            grid = (np.asarray(cfg.speed_feedforward_z, dtype=float),
+                    np.asarray(cfg.speed_feedforward_vx, dtype=float))
+            if table.shape != (grid[0].size, grid[1].size) or not np.all(np.isfinite(table)):
+                raise ValueError(f"speed_feedforward must be finite, {grid[0].size} heights x "
+                                 f"{grid[1].size} speeds; got shape {table.shape}")
+            self._speed_feedforward = (RegularGridInterpolator(grid, table), grid)
         self._warned = set()
         # Wall time spent in the periodic update (s) and calls, for benchmarks.
         self.update_wall_time = 0.0
@@ -299,6 +321,14 @@ class WalkingController(LeafSystem):
         """Joint-side torques of one leg holding the full weight at rest (both legs' rows)."""
         return 2.0 * np.array([np.interp(height, self._fp_heights, c)
                                for c in self._fp_torques.T])
+
+    def speed_feedforward(self, vx_d: float, z_d: float) -> float:
+        """Sagittal speed feed-forward (m/s) at the tracked speed vx_d (m/s) and height z_d (m)."""
+        if self._speed_feedforward is None:
+            return 0.0
+        interpolate, (heights, speeds) = self._speed_feedforward
+        point = [np.clip(z_d, heights[0], heights[-1]), np.clip(vx_d, speeds[0], speeds[-1])]
+        return float(interpolate(point)[0])
 
     def _alip(self, x0, L0, t, H, omega):
         c, s = np.cosh(omega * t), np.sinh(omega * t)
@@ -456,7 +486,7 @@ class WalkingController(LeafSystem):
                 turn = yaw_rate_d * cfg.turn_velocity_lead
                 v_des = np.array([[np.cos(turn), -np.sin(turn)],
                                   [np.sin(turn), np.cos(turn)]]) @ v_des
-            Ls_des = mH * (v_des[0] + memory[9])
+            Ls_des = mH * (v_des[0] + self.speed_feedforward(vx_d, z_d) + memory[9])
             Ll_des = mH * v_des[1] + (-periodic if swing == 0 else periodic)
             # x0: CoM relative to the new foot at the start of its stance:
             # the periodic-gait value plus feedback on the predicted momentum

@@ -164,3 +164,24 @@ def test_speed_integral_can_wait_for_the_ramp_to_end():
     assert abs(paused[-1, 0]) > 1e-3
     default = _speed_integral_while_ramping(WalkingControllerConfig())
     assert np.abs(default[ramping, 0]).max() > 1e-2
+
+
+def test_speed_feedforward_interpolates_its_table_and_clamps_at_the_edges():
+    """Bilinear in (z_d, vx_d) over the grid, held at the grid's edges; no table: 0."""
+    from drake_cassie.control.walking import WalkingControllerConfig
+
+    plant = AddCassie(DiagramBuilder(), walking_cassie_config()).plant
+    config = WalkingControllerConfig(speed_feedforward_vx=[0.0, 1.0],
+                                     speed_feedforward_z=[0.8, 1.0],
+                                     speed_feedforward=[[0.0, 0.4], [0.2, 1.0]])
+    expert = WalkingController(plant, config)
+    assert expert.speed_feedforward(0.5, 0.8) == pytest.approx(0.2)
+    assert expert.speed_feedforward(0.5, 0.9) == pytest.approx(0.4)  # corners 0, 0.4, 0.2, 1.0
+    assert expert.speed_feedforward(2.0, 1.2) == pytest.approx(1.0)
+    assert expert.speed_feedforward(-1.0, 0.8) == pytest.approx(0.0)
+    assert WalkingController(plant, WalkingControllerConfig(speed_feedforward=[])
+                             ).speed_feedforward(0.5, 0.9) == 0.0
+    with pytest.raises(ValueError, match="2 heights x 2 speeds"):
+        WalkingController(plant, WalkingControllerConfig(
+            speed_feedforward_vx=[0.0, 1.0], speed_feedforward_z=[0.8, 1.0],
+            speed_feedforward=[[0.0, 0.4, 0.5], [0.2, 1.0, 1.0]]))
