@@ -23,7 +23,8 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
   support is treated as coasting, and the next footstep is the one whose
   ALIP step ends with the momentum of the commanded velocity (plus the
   lateral momentum of a periodic gait of half-width ``half_step_width``);
-  a sagittal speed integral removes the speed bias;
+  a measured speed feed-forward (``SPEED_FEEDFORWARD``, bilinear in the
+  tracked vx and z) plus a sagittal speed integral remove the speed bias;
 * swing foot: lift-off point to footstep along a smooth horizontal path,
   apex ``swing_apex`` high, aimed 1 cm below the ground, footstep frozen
   after 75 % of the swing, sole yaw turning toward the commanded heading;
@@ -109,6 +110,22 @@ def walking_cassie_config(**overrides) -> CassieConfig:
 LANDING_MODEL_SAGITTAL = {"landing_offset": [-0.027, 0.0], "landing_ratio": [0.21, 0.0]}
 
 
+# Speed feed-forward table (m/s; rows z 0.80, 0.85, 0.90, 0.95, 1.00 m,
+# columns vx -0.5, -0.25, 0, 0.25, 0.5, 0.75, 1.0 m/s): half the value the
+# speed integral settled to at each fixed command under the previous default
+# (integral gain 1, no feed-forward; ``python -m
+# drake_cassie.experiments.footstep_accuracy --vx -0.5 -0.25 0 0.25 0.5 0.75 1.0
+# --height Z --duration 16 --settle 8``). The gait at z 1.0, vx -0.5 was
+# irregular (landing miss std 0.11 m, settled -0.47); -0.30 stands there.
+# The full values (with integral gain 0.5) fell in 3 of 20 episodes.
+SPEED_FEEDFORWARD = [
+    [-0.238, -0.139, -0.097, -0.041, 0.032, 0.164, 0.337],
+    [-0.210, -0.127, -0.096, -0.051, 0.012, 0.134, 0.296],
+    [-0.188, -0.120, -0.097, -0.056, -0.004, 0.115, 0.260],
+    [-0.163, -0.112, -0.101, -0.064, -0.026, 0.086, 0.226],
+    [-0.150, -0.084, -0.094, -0.077, -0.066, 0.026, 0.147]]
+
+
 def landing_aim(lift_off_xy, footstep_xy, R_HW, offset, ratio, limit):
     """Aim point (m, world xy) whose landing, under the landing model, is the footstep.
 
@@ -164,8 +181,9 @@ class WalkingControllerConfig:
         default_factory=lambda: [-0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0])
     speed_feedforward_z: list[float] = dataclasses.field(
         default_factory=lambda: [0.80, 0.85, 0.90, 0.95, 1.00])
-    speed_feedforward: list[list[float]] = dataclasses.field(default_factory=list)
-    speed_integral_gain: float = 1.0
+    speed_feedforward: list[list[float]] = dataclasses.field(
+        default_factory=lambda: [list(row) for row in SPEED_FEEDFORWARD])
+    speed_integral_gain: float = 0.5
     speed_integral_limit: float = 1.0  # m/s
     # Integrate the speed error while the tracked vx is still slewing to a
     # new command (False: only once it has reached it -- conditional
@@ -207,7 +225,7 @@ class WalkingControllerConfig:
     turn_velocity_lead: float = 0.21
     yaw_rate_damping: float = 0.0  # rad of pelvis-yaw target per rad/s of yaw rate
     heading_error_limit: float = 0.15  # rad, desired heading kept this close to the pelvis
-    swing_yaw_limit: float = 0.15  # rad, sole heading target relative to pelvis
+    swing_yaw_limit: float = 0.2  # rad, sole heading target relative to pelvis
     swing_yaw_lead: float = 0.2  # s, the swing sole turns to the desired heading this far ahead
     fixed_point_heights: list[float] = dataclasses.field(
         default_factory=lambda: [0.80, 0.85, 0.90, 0.95, 1.00])
