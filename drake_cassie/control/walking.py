@@ -116,8 +116,10 @@ LANDING_MODEL_SAGITTAL = {"landing_offset": [-0.027, 0.0], "landing_ratio": [0.2
 # (integral gain 1, no feed-forward; ``python -m
 # drake_cassie.experiments.footstep_accuracy --vx -0.5 -0.25 0 0.25 0.5 0.75 1.0
 # --height Z --duration 16 --settle 8``). The gait at z 1.0, vx -0.5 was
-# irregular (landing miss std 0.11 m, settled -0.47); -0.30 stands there.
-# The full values (with integral gain 0.5) fell in 3 of 20 episodes.
+# irregular (landing miss std 0.11 m, settled -0.47); -0.30 (before halving)
+# stands there. With integral gain 0.5, the full measured values (-0.47
+# kept) fell in 3 of 20 episodes, the full values with -0.30 in 2 of the 3
+# hardest (seed-0 episodes 9, 10, 16).
 SPEED_FEEDFORWARD = [
     [-0.238, -0.139, -0.097, -0.041, 0.032, 0.164, 0.337],
     [-0.210, -0.127, -0.096, -0.051, 0.012, 0.134, 0.296],
