@@ -25,6 +25,8 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
   lateral momentum of a periodic gait of half-width ``half_step_width``);
   a measured speed feed-forward (``SPEED_FEEDFORWARD``, bilinear in the
   tracked vx and z) plus a sagittal speed integral remove the speed bias;
+  the velocity planned for is the tracked command ``velocity_command_lead``
+  (0.3 s) ahead on its slew toward the raw command;
 * swing foot: lift-off point to footstep along a smooth horizontal path,
   apex ``swing_apex`` high, aimed 1 cm below the ground, footstep frozen
   after 75 % of the swing, sole yaw turning toward the commanded heading;
@@ -47,8 +49,9 @@ arXiv:2008.10763, with SIMBICON-style stance regulation):
 * heading: the desired heading integrates the yaw-rate command, held
   within ``heading_error_limit`` of the stance sole's heading; the stance
   hip yaw corrects a small share of the error plus a yaw-rate
-  feed-forward (a stronger loop spun the stance foot), the swing sole
-  turns toward it;
+  feed-forward (a stronger loop spun the stance foot) on the command plus
+  a yaw-rate integral (the hip's PD lags the feed-forward: without it the
+  gait turned 15-27 % short), the swing sole turns toward it;
 * leg IK on the plant with the measured spring deflections
   (:mod:`drake_cassie.control.leg_kinematics`).
 """
@@ -165,11 +168,22 @@ class WalkingControllerConfig:
     # values let the centre of pressure stay nearer the sole centre.
     sole_level_gain: float = 0.5
     sagittal_speed_gain: float = 1.0  # L_des = m H (gain * vx_d + speed integral)
+    # The lateral momentum target's share of vy_d (1.15 and 0.9 both raised
+    # the vy RMSE, 0.084 -> 0.092 / 0.085, with a 1.5x speed feed-forward).
+    lateral_speed_gain: float = 1.0
     # Slew-rate limits on the command the gait tracks: vx, vy (m/s^2),
     # z (m/s), yaw rate (rad/s^2).
     command_slew_limits: list[float] = dataclasses.field(
         default_factory=lambda: list(WALKING_SLEW_LIMITS))
     lateral_feedback_scale: float = 1.0
+    # s, per heading-frame axis (vx, vy): the footstep's momentum target is
+    # the tracked command this far ahead, still slewing toward the raw
+    # command (a step's momentum is reached a step or two later: the walked
+    # speed lagged the tracked command by ~0.6 s). Measured (seed 0, with
+    # the yaw-rate integral): vx RMSE 0.112 -> 0.105 at 0.3 s, no fall;
+    # 0.5 s fell in episode 16 (braking from 0.95 m/s into a crouch while
+    # turning); a vy lead of 0.3 s fell twice.
+    velocity_command_lead: list[float] = dataclasses.field(default_factory=lambda: [0.3, 0.0])
     swing_end_depth: float = 0.01
     footstep_freeze: float = 0.75
     # Speed feed-forward (m/s) added to the footstep's sagittal momentum
@@ -223,9 +237,20 @@ class WalkingControllerConfig:
     # s: the footstep's momentum target is the commanded velocity in the
     # heading frame this far ahead (turned by yaw_rate_d * this), so a
     # turning gait does not drift sideways from the heading it lags.
-    # Measured without it: vy error = -0.21 s * vx * yaw rate.
-    turn_velocity_lead: float = 0.21
+    # Measured without it: vy error = -0.21 s * vx * yaw rate; the
+    # yaw-rate integral turns the gait faster, and 0.21 s then left
+    # -0.046 m/s at 0.6 m/s, 0.5 rad/s (+0.056 at 0.9 m/s, -0.4 rad/s).
+    turn_velocity_lead: float = 0.36
     yaw_rate_damping: float = 0.0  # rad of pelvis-yaw target per rad/s of yaw rate
+    # Yaw-rate integral (1/s): the yaw-rate feed-forward acts on
+    # yaw_rate_d + I, I integrating gain * (yaw_rate_d - pelvis yaw rate),
+    # within +-yaw_rate_integral_limit (rad/s). Without it the stance hip's
+    # PD lags its one-period lead and the gait turned 15-27 % short of
+    # constant commands (in place at 0.6 rad/s: 0.44), and the evaluation's
+    # yaw-rate RMSE was 0.113 / 0.116; with gain 1 and limit 0.6: 0.088 /
+    # 0.081, no fall (a 0.3 limit still turned in place 0.06 short).
+    yaw_rate_integral_gain: float = 1.0
+    yaw_rate_integral_limit: float = 0.6  # rad/s
     heading_error_limit: float = 0.15  # rad, desired heading kept this close to the pelvis
     swing_yaw_limit: float = 0.2  # rad, sole heading target relative to pelvis
     swing_yaw_lead: float = 0.2  # s, the swing sole turns to the desired heading this far ahead
@@ -285,8 +310,8 @@ class WalkingController(LeafSystem):
         # Memory: [initialised, step index, lift-off xyz, footstep xyz,
         # desired heading, speed integral, previous IK solutions (12),
         # slew-limited command (4), touchdown miss average (heading frame
-        # xy; left, right), step of its last update].
-        self._memory = self.DeclareDiscreteState(np.zeros(10 + 12 + 4 + 4 + 1))
+        # xy; left, right), step of its last update, yaw-rate integral].
+        self._memory = self.DeclareDiscreteState(np.zeros(10 + 12 + 4 + 4 + 1 + 1))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=cfg.policy_period, offset_sec=0.0,
                                                 update=self._update)
         self.DeclareStateOutputPort("motor_position_targets", self._targets)
@@ -460,8 +485,12 @@ class WalkingController(LeafSystem):
             share = np.zeros(2)
             share[stance], share[swing] = 1.0 - r, r
         yaw_rate = plant.EvalBodySpatialVelocityInWorld(ctx, self._pelvis).rotational()[2]
+        if cfg.yaw_rate_integral_gain and not launching:
+            memory[31] = np.clip(memory[31] + cfg.yaw_rate_integral_gain
+                                 * (yaw_rate_d - yaw_rate) * cfg.policy_period,
+                                 -cfg.yaw_rate_integral_limit, cfg.yaw_rate_integral_limit)
         heading_fix = np.clip(cfg.heading_correction_gain * wrap_angle(psi_d - yaw)
-                              + cfg.yaw_rate_lead * yaw_rate_d
+                              + cfg.yaw_rate_lead * (yaw_rate_d + memory[31])
                               - cfg.yaw_rate_damping * (yaw_rate - yaw_rate_d),
                               -cfg.heading_correction_limit, cfg.heading_correction_limit)
         X_WP_desired = RigidTransform(RollPitchYaw(0.0, 0.0, yaw + heading_fix),
@@ -501,12 +530,15 @@ class WalkingController(LeafSystem):
             periodic = mH * cfg.half_step_width * omega * sh / (1.0 + ch)
             # Next stance is the swing leg: at the end of a left stance the
             # CoM moves right (lateral momentum below the commanded one).
-            v_des = np.array([cfg.sagittal_speed_gain * vx_d, vy_d])
+            lead = np.asarray(cfg.velocity_command_lead) * np.asarray(cfg.command_slew_limits[:2])
+            v_plan = np.array([vx_d, vy_d]) + np.clip(command[:2] - [vx_d, vy_d], -lead, lead)
+            v_des = np.array([cfg.sagittal_speed_gain * v_plan[0],
+                              cfg.lateral_speed_gain * v_plan[1]])
             if cfg.turn_velocity_lead:
                 turn = yaw_rate_d * cfg.turn_velocity_lead
                 v_des = np.array([[np.cos(turn), -np.sin(turn)],
                                   [np.sin(turn), np.cos(turn)]]) @ v_des
-            Ls_des = mH * (v_des[0] + self.speed_feedforward(vx_d, z_d) + memory[9])
+            Ls_des = mH * (v_des[0] + self.speed_feedforward(v_plan[0], z_d) + memory[9])
             Ll_des = mH * v_des[1] + (-periodic if swing == 0 else periodic)
             # x0: CoM relative to the new foot at the start of its stance:
             # the periodic-gait value plus feedback on the predicted momentum

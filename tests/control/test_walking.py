@@ -43,9 +43,9 @@ def test_turning_changes_heading_with_the_commanded_sign():
 @pytest.mark.slow
 def test_turning_while_walking_keeps_the_velocity_along_the_heading():
     """0.6 m/s turning left at 0.5 rad/s: turn_velocity_lead turns the walked velocity toward
-    the inside of the turn (measured +0.048 m/s for the 0.063 m/s it asks; without it the gait
-    drifts -0.023 m/s, with the 0.15 rad swing-sole range -0.037) and keeps the drift off the
-    heading under 0.04 m/s."""
+    the inside of the turn (measured +0.075 m/s for the 0.107 m/s it asks; without it the gait,
+    turning at the commanded rate with the yaw-rate integral, drifts -0.102 m/s) and keeps the
+    drift off the heading under 0.04 m/s (measured -0.028)."""
     vy = {}
     for name, spec in (("no lead", 'expert:{"turn_velocity_lead": 0.0}'), ("default", "expert")):
         run = run_walking(spec, *constant([0.6, 0.0, 0.95, 0.5], 8.0))
@@ -53,6 +53,20 @@ def test_turning_while_walking_keeps_the_velocity_along_the_heading():
         vy[name] = run.measured_outputs[run.time > 3.0, 1].mean()
     assert vy["default"] - vy["no lead"] > 0.03
     assert abs(vy["default"]) < 0.04
+
+
+@pytest.mark.slow
+def test_yaw_rate_integral_makes_a_turn_in_place_reach_the_commanded_rate():
+    """Turning in place at 0.6 rad/s for 6 s: with the yaw-rate integral (default) the pelvis
+    turns within 0.05 rad/s of the command over the last 3 s; without it the stance hip's lag
+    leaves it more than 0.1 rad/s short (measured 0.44 rad/s)."""
+    rate = {}
+    for name, spec in (("off", 'expert:{"yaw_rate_integral_gain": 0.0}'), ("default", "expert")):
+        run = run_walking(spec, *constant([0.0, 0.0, 0.95, 0.6], 6.0))
+        assert run.fell_at is None, run.fall_reason
+        rate[name] = run.measured_outputs[run.time > 3.0, 3].mean()
+    assert abs(rate["default"] - 0.6) < 0.05, rate
+    assert rate["off"] < 0.5, rate
 
 
 @pytest.mark.slow
