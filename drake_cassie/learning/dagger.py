@@ -44,7 +44,8 @@ from tqdm import tqdm
 from drake_cassie.learning.config import TrainingConfig, config_from_dict, config_to_dict
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
 from drake_cassie.learning.experts import (expert_command_slew_limits,
-                                           expert_heading_error_limit, make_expert)
+                                           expert_heading_error_limit,
+                                           expert_tracking_integrals, make_expert)
 from drake_cassie.learning.rollout import RolloutCollector, RolloutData, RolloutTask
 from drake_cassie.policy.checkpoint import (PolicyModel, load_policy, make_policy, save_policy,
                                             spec_for_plant)
@@ -201,13 +202,15 @@ def _check_config(paths: RunPaths, config: TrainingConfig) -> None:
 
 def new_policy_spec(plant, config: TrainingConfig, architecture: str | None = None):
     """The spec of a fresh network for ``config``'s run (``architecture`` overrides the run's):
-    the run's rates and network sizes, observing its expert's shaped command and held heading."""
+    the run's rates and network sizes, observing its expert's shaped command, held heading and
+    tracking-error integrals."""
     network = config.network if architecture is None else dataclasses.replace(
         config.network, architecture=architecture)
     return spec_for_plant(plant, network.architecture, policy_period=config.policy_period,
                           gait_period=config.gait_period, network=network,
                           command_slew_limits=expert_command_slew_limits(config.expert),
-                          heading_error_limit=expert_heading_error_limit(config.expert))
+                          heading_error_limit=expert_heading_error_limit(config.expert),
+                          tracking_integrals=expert_tracking_integrals(config.expert))
 
 
 def load_run_config(run_dir: Path) -> TrainingConfig:

@@ -21,9 +21,10 @@ import torch
 from drake_cassie.control.command_shaping import slew_limited_commands
 from drake_cassie.learning.rollout import RolloutData
 from drake_cassie.policy.checkpoint import PolicySpec
-from drake_cassie.policy.observation import (Normalization, StateFeatureExtractor,
-                                             flat_observation, gait_clock, gather_history,
-                                             reference_headings, wrap_angle)
+from drake_cassie.policy.observation import (HEADING_SPEED_INDEX, Normalization,
+                                             StateFeatureExtractor, flat_observation, gait_clock,
+                                             gather_history, reference_headings,
+                                             tracking_integrals, wrap_angle)
 
 ARRAYS = ("times", "plant_states", "commands", "applied_targets", "expert_targets")
 
@@ -153,6 +154,12 @@ class TrainingArrays:
         psi = reference_headings(yaw, self.commands[:, 3], data["rollout_start"],
                                  spec.policy_period, spec.observation.heading_error_limit)
         self.heading_errors = wrap_angle(yaw - psi)[:, None]
+        self.tracking_integrals = None
+        if spec.observation.tracking_integrals is not None:
+            self.tracking_integrals = tracking_integrals(
+                self.commands, self.states[:, HEADING_SPEED_INDEX],
+                features.yaw_rate(data["plant_states"]), data["rollout_start"],
+                spec.policy_period, spec.observation.tracking_integrals)
         self.clocks = gait_clock(data["times"], spec.observation.gait_period)
         self.applied = data["applied_targets"]
         self.labels = data["expert_targets"]
@@ -162,7 +169,7 @@ class TrainingArrays:
     def fit_normalization(self) -> Normalization:
         """Statistics of these samples (actions: the expert's targets)."""
         return Normalization.fit(self.commands, self.heading_errors, self.clocks, self.states,
-                                 self.labels)
+                                 self.labels, self.tracking_integrals)
 
     def observations(self, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Raw flat observations (B, obs) and encoder histories (B, L, 44) or None."""
@@ -172,7 +179,9 @@ class TrainingArrays:
                                  np.asarray(self._spec.nominal_motor_positions))
         observation = flat_observation(self.commands[indices], self.heading_errors[indices],
                                        self.clocks[indices], self.states[indices], history,
-                                       obs_config.history_length)
+                                       obs_config.history_length,
+                                       None if self.tracking_integrals is None else
+                                       self.tracking_integrals[indices])
         encoder = (history[:, :obs_config.encoder_history_length]
                    if obs_config.encoder_history_length > 0 else None)
         return observation, encoder

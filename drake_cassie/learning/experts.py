@@ -97,6 +97,21 @@ def expert_heading_error_limit(name: str) -> float | None:
     return None if config is None else float(config.heading_error_limit)
 
 
+def expert_tracking_integrals(name: str) -> list[float] | None:
+    """[speed gain, speed limit, yaw-rate gain, yaw-rate limit] of an expert's error integrals.
+
+    A new policy observes integrals with the same gains and limits
+    (``ObservationConfig.tracking_integrals``); None for an expert without
+    both integrals.
+    """
+    config = _walking_controller_config(name)
+    if config is None or not (config.speed_integral_gain > 0
+                              and config.yaw_rate_integral_gain > 0):
+        return None
+    return [float(config.speed_integral_gain), float(config.speed_integral_limit),
+            float(config.yaw_rate_integral_gain), float(config.yaw_rate_integral_limit)]
+
+
 def check_actor(actor: LeafSystem, plant: MultibodyPlant, policy_period: float, *,
                 name: str = "actor") -> None:
     """Raise ExpertError unless ``actor`` has the actor ports and ticks every ``policy_period``."""

@@ -92,7 +92,8 @@ def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
                    network: NetworkConfig | None = None,
                    observation: ObservationConfig | None = None,
                    command_slew_limits=None,
-                   heading_error_limit: float | None = None) -> PolicySpec:
+                   heading_error_limit: float | None = None,
+                   tracking_integrals=None) -> PolicySpec:
     """A spec for a new policy of ``plant``: default normalisation, the plant's gains and posture.
 
     The CNN architecture sees ENCODER_HISTORY_DURATION = 2 s of history
@@ -106,7 +107,8 @@ def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
         observation = ObservationConfig(
             gait_period=gait_period, encoder_history_length=encoder,
             command_slew_limits=None if command_slew_limits is None else list(command_slew_limits),
-            heading_error_limit=heading_error_limit)
+            heading_error_limit=heading_error_limit,
+            tracking_integrals=None if tracking_integrals is None else list(tracking_integrals))
     nominal = nominal_motor_positions(plant)
     return PolicySpec(network=network, observation=observation,
                       normalization=Normalization.default(nominal),
@@ -226,7 +228,9 @@ def read_spec(path: str | os.PathLike) -> PolicySpec:
                                     sidecar_path, int),
         # Absent in checkpoints written before command shaping: the raw command.
         command_slew_limits=data["observation"].get("command_slew_limits"),
-        heading_error_limit=data["observation"].get("heading_error_limit"))
+        heading_error_limit=data["observation"].get("heading_error_limit"),
+        # Absent in checkpoints written before the tracking-integral field.
+        tracking_integrals=data["observation"].get("tracking_integrals"))
     try:
         observation.validate()
         network.validate(observation)

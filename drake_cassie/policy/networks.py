@@ -119,7 +119,8 @@ class PolicyNetwork(nn.Module):
     def set_normalization(self, normalization: Normalization) -> None:
         """Copy the statistics into the module's buffers."""
         normalization.check()
-        mean, std = normalization.observation_arrays(self.observation_config.history_length)
+        mean, std = normalization.observation_arrays(self.observation_config.history_length,
+                                                     self.observation_config.tick_fields)
         pair_mean, pair_std = normalization.pair_arrays()
         with torch.no_grad():
             for buffer, value in ((self.observation_mean, mean), (self.observation_std, std),

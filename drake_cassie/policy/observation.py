@@ -3,8 +3,8 @@
 At every policy tick k (period ``policy_period``, time t_k) the policy reads
 the plant state x_k and the command, and forms
 
-    observation = [ command_k, heading_error_k, gait_clock_k, s_k,
-                    pair_{k-1}, ..., pair_{k-n} ]
+    observation = [ command_k, heading_error_k, (tracking_integral_k,)
+                    gait_clock_k, s_k, pair_{k-1}, ..., pair_{k-n} ]
 
 with n = ``ObservationConfig.history_length`` (4 in the paper) and
 
@@ -20,6 +20,14 @@ with n = ``ObservationConfig.history_length`` (4 in the paper) and
   the walking expert holds its desired heading near the stance sole's), so
   a robot that turns slower than commanded does not see an error that
   grows without bound;
+* ``tracking_integral`` (2, only with ``ObservationConfig.tracking_integrals``
+  [g_v, L_v, g_w, L_w]): [I_v (m/s), I_w (rad/s)], integrals of the
+  tracking errors since the first tick, I_v += g_v (vx_d - vx) dt within
+  +-L_v and I_w += g_w (yaw_rate_d - yaw rate) dt within +-L_w, vx the
+  pelvis velocity along the heading and the yaw rate the pelvis's about
+  world z, integrated before the tick observes them -- the walking
+  expert's slow memory (its speed and yaw-rate integrals, with its gains),
+  which 4 past pairs (0.12 s) cannot show;
 * ``gait_clock`` (2): [sin, cos](2 pi t_k / gait_period), a time-based phase
   (-), gait period 0.8 s by default;
 * s_k, the robot state (34), only what Cassie's own sensors and state
@@ -120,6 +128,10 @@ HEADING_ERROR_FIELD = ObservationField(
     "heading_error", "rad", ("heading_error",),
     "pelvis yaw minus the reference heading integrated from the commanded yaw rate, "
     "wrapped to [-pi, pi]", min_std=0.05)
+TRACKING_INTEGRAL_FIELD = ObservationField(
+    "tracking_integral", "m/s, rad/s", ("speed_error_integral", "yaw_rate_error_integral"),
+    "integrated tracking errors of the heading-frame speed and the yaw rate (gains and limits "
+    "in the layout's tracking_integrals)", min_std=0.05)
 GAIT_CLOCK_FIELD = ObservationField(
     "gait_clock", "-", ("sin_phase", "cos_phase"),
     "sin and cos of 2*pi*t/gait_period (time-based gait phase)", min_std=0.1)
@@ -149,9 +161,13 @@ ACTION_FIELD = ObservationField(
     "desired motor positions sent to the joint PD", min_std=0.02)
 
 STATE_SIZE = sum(f.size for f in STATE_FIELDS)
+# Index in s of the pelvis velocity along the heading (vx of pelvis_velocity_in_heading).
+HEADING_SPEED_INDEX = 4 + 3
 PAIR_SIZE = STATE_SIZE + ACTION_SIZE
 TICK_FIELDS = (COMMAND_FIELD, HEADING_ERROR_FIELD, GAIT_CLOCK_FIELD, *STATE_FIELDS)
-NORMALIZED_FIELDS = (*TICK_FIELDS, ACTION_FIELD)
+# Fields a layout may leave out (older checkpoints' statistics lack them).
+OPTIONAL_FIELDS = (TRACKING_INTEGRAL_FIELD,)
+NORMALIZED_FIELDS = (*TICK_FIELDS, *OPTIONAL_FIELDS, ACTION_FIELD)
 
 
 @dataclasses.dataclass
@@ -173,6 +189,9 @@ class ObservationConfig:
       heading_error_limit: rad; None: the reference heading integrates the
         yaw-rate command freely. Otherwise it is held within this of the
         pelvis yaw (the heading error stays in [-limit, limit]).
+      tracking_integrals: None: no ``tracking_integral`` field. Otherwise
+        [speed gain (1/s), speed limit (m/s), yaw-rate gain (1/s),
+        yaw-rate limit (rad/s)] of the observed error integrals.
     """
 
     gait_period: float = 0.8
@@ -180,6 +199,7 @@ class ObservationConfig:
     encoder_history_length: int = 0
     command_slew_limits: list[float] | None = None
     heading_error_limit: float | None = None
+    tracking_integrals: list[float] | None = None
 
     def validate(self) -> None:
         if not (np.isfinite(self.gait_period) and self.gait_period > 0):
@@ -195,6 +215,12 @@ class ObservationConfig:
         if limit is not None and not (np.isfinite(limit) and 0 < limit <= np.pi):
             raise ObservationLayoutError(
                 f"heading_error_limit must be in (0, pi] rad or None; got {limit}")
+        integrals = self.tracking_integrals
+        if integrals is not None and (len(integrals) != 4
+                                      or not all(np.isfinite(v) and v > 0 for v in integrals)):
+            raise ObservationLayoutError(
+                "tracking_integrals must be 4 positive numbers [speed gain 1/s, speed limit m/s, "
+                f"yaw-rate gain 1/s, yaw-rate limit rad/s] or None; got {integrals}")
         if self.history_length < 0 or self.encoder_history_length < 0:
             raise ObservationLayoutError(
                 f"history lengths must be >= 0; got history_length={self.history_length}, "
@@ -206,9 +232,17 @@ class ObservationConfig:
         return max(self.history_length, self.encoder_history_length)
 
     @property
+    def tick_fields(self) -> tuple[ObservationField, ...]:
+        """The per-tick fields of this layout, in observation order."""
+        if self.tracking_integrals is None:
+            return TICK_FIELDS
+        return (COMMAND_FIELD, HEADING_ERROR_FIELD, TRACKING_INTEGRAL_FIELD, GAIT_CLOCK_FIELD,
+                *STATE_FIELDS)
+
+    @property
     def observation_size(self) -> int:
         """Size of the flat (MLP) observation."""
-        tick = sum(f.size for f in TICK_FIELDS)
+        tick = sum(f.size for f in self.tick_fields)
         return tick + self.history_length * PAIR_SIZE
 
 
@@ -216,7 +250,7 @@ def layout_description(config: ObservationConfig) -> dict:
     """The observation layout as plain data (written to a checkpoint's sidecar)."""
     fields = []
     offset = 0
-    for field in TICK_FIELDS:
+    for field in config.tick_fields:
         fields.append({"name": field.name, "offset": offset, "size": field.size,
                        "units": field.units, "elements": list(field.elements),
                        "description": field.description})
@@ -242,6 +276,8 @@ def layout_description(config: ObservationConfig) -> dict:
                                 else [float(v) for v in config.command_slew_limits]),
         "heading_error_limit": (None if config.heading_error_limit is None
                                 else float(config.heading_error_limit)),
+        "tracking_integrals": (None if config.tracking_integrals is None
+                               else [float(v) for v in config.tracking_integrals]),
         "history_padding": "[s_0, nominal_motor_positions] before the first tick",
     }
 
@@ -316,6 +352,11 @@ class StateFeatureExtractor:
     def pelvis_height(self, x: np.ndarray) -> np.ndarray | float:
         """Pelvis height above the world origin (m) of one state or a batch."""
         return np.asarray(x, dtype=float)[..., self._pelvis_z]
+
+    def yaw_rate(self, x: np.ndarray) -> np.ndarray | float:
+        """Pelvis angular velocity about world z (rad/s) of one state or a batch."""
+        value = np.asarray(x, dtype=float)[..., self._angular_velocity[2]]
+        return float(value) if np.ndim(value) == 0 else value
 
     def yaw(self, x: np.ndarray) -> np.ndarray | float:
         """Pelvis yaw (rad, z-y-x convention, as ``CassieOutputs``) of one state or a batch."""
@@ -400,15 +441,46 @@ def push_history(history: np.ndarray, state: np.ndarray, action: np.ndarray) -> 
 
 
 def flat_observation(command: np.ndarray, heading_error: np.ndarray, clock: np.ndarray,
-                     state: np.ndarray, history: np.ndarray, history_length: int) -> np.ndarray:
-    """The flat observation [command, heading_error, gait_clock, s_k, pair_{k-1..k-n}].
+                     state: np.ndarray, history: np.ndarray, history_length: int,
+                     tracking_integral: np.ndarray | None = None) -> np.ndarray:
+    """The flat observation [command, heading_error, (tracking_integral,) gait_clock, s_k,
+    pair_{k-1..k-n}].
 
     Batched (leading axis) or not; ``heading_error`` has a trailing axis of
     size 1; ``history`` is (..., L, 44) newest first with L >= history_length.
     """
     recent = history[..., :history_length, :]
     recent = recent.reshape(*recent.shape[:-2], history_length * PAIR_SIZE)
-    return np.concatenate([command, heading_error, clock, state, recent], axis=-1)
+    integral = [] if tracking_integral is None else [tracking_integral]
+    return np.concatenate([command, heading_error, *integral, clock, state, recent], axis=-1)
+
+
+def tracking_integral_step(integral, command, speed: float, yaw_rate: float, period: float,
+                           gains_and_limits) -> np.ndarray:
+    """[I_v, I_w] one tick later: the errors vx_d - speed and yaw_rate_d - yaw_rate integrated."""
+    g_v, l_v, g_w, l_w = gains_and_limits
+    i_v = min(max(integral[0] + g_v * (command[0] - speed) * period, -l_v), l_v)
+    i_w = min(max(integral[1] + g_w * (command[3] - yaw_rate) * period, -l_w), l_w)
+    return np.array([i_v, i_w])
+
+
+def tracking_integrals(commands: np.ndarray, speeds: np.ndarray, yaw_rates: np.ndarray,
+                       rollout_start: np.ndarray, period: float, gains_and_limits) -> np.ndarray:
+    """[I_v, I_w] (N, 2) of logged ticks, each rollout's integrals starting at zero.
+
+    The offline counterpart of the online policy's integrals: ``commands``
+    (N, 4) as observed (shaped), ``speeds`` (N,) pelvis velocity along the
+    heading (m/s), ``yaw_rates`` (N,) pelvis yaw rate (rad/s).
+    """
+    out = np.empty((len(commands), 2))
+    integral = np.zeros(2)
+    for k in range(len(commands)):
+        if rollout_start[k] == k:
+            integral = np.zeros(2)
+        integral = tracking_integral_step(integral, commands[k], float(speeds[k]),
+                                          float(yaw_rates[k]), period, gains_and_limits)
+        out[k] = integral
+    return out
 
 
 def wrap_angle(angle):
@@ -503,13 +575,17 @@ class Normalization:
 
     @classmethod
     def fit(cls, commands: np.ndarray, heading_errors: np.ndarray, clocks: np.ndarray,
-            states: np.ndarray, actions: np.ndarray) -> "Normalization":
+            states: np.ndarray, actions: np.ndarray,
+            tracking_integrals: np.ndarray | None = None) -> "Normalization":
         """Statistics of training samples (N rows each).
 
-        Each std is floored at its field's ``min_std``.
+        Each std is floored at its field's ``min_std``; an optional field
+        without samples gets mean 0, std 1.
         """
         blocks = {"command": commands, "heading_error": heading_errors.reshape(-1, 1),
                   "gait_clock": clocks, ACTION_FIELD.name: actions}
+        if tracking_integrals is not None:
+            blocks[TRACKING_INTEGRAL_FIELD.name] = tracking_integrals
         offset = 0
         for field in STATE_FIELDS:
             blocks[field.name] = states[:, offset:offset + field.size]
@@ -519,6 +595,9 @@ class Normalization:
         for name, data in blocks.items():
             mean[name] = data.mean(axis=0)
             std[name] = np.maximum(data.std(axis=0), floors[name])
+        for field in OPTIONAL_FIELDS:
+            if field.name not in mean:
+                mean[field.name], std[field.name] = np.zeros(field.size), np.ones(field.size)
         return cls(mean, std)
 
     def check(self) -> None:
@@ -541,10 +620,11 @@ class Normalization:
                     f"normalisation std of '{field.name}' must be positive: "
                     f"{self.std[field.name]}")
 
-    def tick_arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """Mean and std of [command, heading_error, gait_clock, s] (41)."""
-        return (np.concatenate([self.mean[f.name] for f in TICK_FIELDS]),
-                np.concatenate([self.std[f.name] for f in TICK_FIELDS]))
+    def tick_arrays(self, fields=TICK_FIELDS) -> tuple[np.ndarray, np.ndarray]:
+        """Mean and std of the per-tick ``fields`` (default [command, heading_error,
+        gait_clock, s], 41)."""
+        return (np.concatenate([self.mean[f.name] for f in fields]),
+                np.concatenate([self.std[f.name] for f in fields]))
 
     def pair_arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """Mean and std of a history pair [s, a] (44)."""
@@ -552,9 +632,10 @@ class Normalization:
         return (np.concatenate([self.mean[f.name] for f in fields]),
                 np.concatenate([self.std[f.name] for f in fields]))
 
-    def observation_arrays(self, history_length: int) -> tuple[np.ndarray, np.ndarray]:
-        """Mean and std of the flat observation."""
-        tick_mean, tick_std = self.tick_arrays()
+    def observation_arrays(self, history_length: int,
+                           fields=TICK_FIELDS) -> tuple[np.ndarray, np.ndarray]:
+        """Mean and std of the flat observation (per-tick ``fields``, then the history)."""
+        tick_mean, tick_std = self.tick_arrays(fields)
         pair_mean, pair_std = self.pair_arrays()
         return (np.concatenate([tick_mean, np.tile(pair_mean, history_length)]),
                 np.concatenate([tick_std, np.tile(pair_std, history_length)]))
@@ -570,5 +651,9 @@ class Normalization:
                 raise ObservationLayoutError(f"normalisation is missing its '{key}' table")
         normalization = cls({k: np.asarray(v, dtype=float) for k, v in data["mean"].items()},
                             {k: np.asarray(v, dtype=float) for k, v in data["std"].items()})
+        for field in OPTIONAL_FIELDS:  # statistics written before the field existed
+            if field.name not in normalization.mean and field.name not in normalization.std:
+                normalization.mean[field.name] = np.zeros(field.size)
+                normalization.std[field.name] = np.ones(field.size)
         normalization.check()
         return normalization

@@ -16,7 +16,8 @@ state and the nominal posture and starts the reference heading at its yaw
 (all discrete state). A policy trained on the shaped command
 (``ObservationConfig.command_slew_limits``) keeps the slew-rate limited
 command in discrete state too, from rest at the first tick's pelvis height,
-and observes it (and integrates its yaw rate) in place of the raw one. So
+and observes it (and integrates its yaw rate) in place of the raw one; one
+with ``tracking_integrals`` keeps its two tracking-error integrals there. So
 a Simulator run is reproducible, and re-initialising the context
 (``Simulator.Initialize``) starts the policy afresh.
 
@@ -43,9 +44,10 @@ from drake_cassie import names
 from drake_cassie.control.command_shaping import command_at_rest, slew_limit_step
 from drake_cassie.policy.checkpoint import CheckpointError, PolicyModel, load_policy, plant_pd_gains
 from drake_cassie.policy.networks import SingleSampleInference
-from drake_cassie.policy.observation import (PAIR_SIZE, StateFeatureExtractor, flat_observation,
-                                             gait_clock, initial_history, push_history,
-                                             limit_heading, wrap_angle)
+from drake_cassie.policy.observation import (HEADING_SPEED_INDEX, PAIR_SIZE,
+                                             StateFeatureExtractor, flat_observation, gait_clock,
+                                             initial_history, limit_heading, push_history,
+                                             tracking_integral_step, wrap_angle)
 
 RATIO_TOLERANCE = 1e-9
 
@@ -98,6 +100,9 @@ class WalkingPolicy(LeafSystem):
         self._ticks_index = self.DeclareDiscreteState(1)  # ticks since initialisation
         self._slew_limits = spec.observation.command_slew_limits
         self._heading_error_limit = spec.observation.heading_error_limit
+        self._tracking_integrals = spec.observation.tracking_integrals
+        # Observed tracking-error integrals [I_v, I_w] (unused without them).
+        self._integral_index = self.DeclareDiscreteState(2)
         # The shaped command the policy observes (unused without slew limits).
         self._shaped_command_index = self.DeclareDiscreteState(4)
         self._history_index = self.DeclareDiscreteState(
@@ -165,9 +170,17 @@ class WalkingPolicy(LeafSystem):
         heading = limit_heading(heading + self.policy_period * command[3], yaw,
                                 self._heading_error_limit)
         heading_error = np.array([wrap_angle(yaw - heading)])
+        integral = None
+        if self._tracking_integrals is not None:
+            integral = tracking_integral_step(
+                np.zeros(2) if ticks == 0 else
+                context.get_discrete_state(self._integral_index).get_value(),
+                command, state[HEADING_SPEED_INDEX], self._features.yaw_rate(x),
+                self.policy_period, self._tracking_integrals)
+            discrete_state.get_mutable_vector(self._integral_index).SetFromVector(integral)
         clock = gait_clock(context.get_time(), self._gait_period)
         observation = flat_observation(command, heading_error, clock, state, history,
-                                       self._history_length)
+                                       self._history_length, integral)
         targets = self.infer(observation, history[:self._encoder_length])
         if not math.isfinite(targets.sum()):
             raise ValueError(f"WalkingPolicy: the network returned non-finite targets {targets} "

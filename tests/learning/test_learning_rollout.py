@@ -44,12 +44,23 @@ def shaped_random_policy(plant, tmp_path_factory):
     return save_policy(make_policy(spec, seed=2), tmp_path_factory.mktemp("policy") / "shaped")
 
 
-@pytest.mark.parametrize("policy_fixture", ["random_policy", "shaped_random_policy"])
+@pytest.fixture(scope="module")
+def integrating_random_policy(plant, tmp_path_factory):
+    """A random MLP that also observes tracking-error integrals (strong gains: they move)."""
+    spec = spec_for_plant(plant, "mlp", network=NetworkConfig(hidden_sizes=[32, 32]),
+                          command_slew_limits=WALKING_SLEW_LIMITS, heading_error_limit=0.02,
+                          tracking_integrals=[5.0, 1.0, 5.0, 0.6])
+    return save_policy(make_policy(spec, seed=3), tmp_path_factory.mktemp("policy") / "integral")
+
+
+@pytest.mark.parametrize("policy_fixture", ["random_policy", "shaped_random_policy",
+                                            "integrating_random_policy"])
 def test_offline_observations_reproduce_the_online_targets(plant, policy_fixture, request):
     """Observations rebuilt from a network-driven rollout give back the network's targets (1e-5).
 
     Also for a policy observing the shaped command and a held heading
-    reference: the offline shaping and heading replay what it saw online.
+    reference, and one observing tracking-error integrals: the offline
+    shaping, heading and integrals replay what it saw online.
     """
     checkpoint = request.getfixturevalue(policy_fixture)
     task = rollout_tasks(CONFIG, 1, checkpoint)[0]
@@ -63,6 +74,8 @@ def test_offline_observations_reproduce_the_online_targets(plant, policy_fixture
     with torch.no_grad():
         targets = model.network(observation, history).numpy()
     np.testing.assert_allclose(targets, rollout.applied_targets, atol=1e-5, rtol=0)
+    if model.spec.observation.tracking_integrals is not None:
+        assert np.abs(arrays.tracking_integrals).max() > 1e-3  # the field carried something
     # The expert ran in shadow: its targets are logged and differ from the network's.
     assert np.all(np.isfinite(rollout.expert_targets))
     assert np.abs(rollout.expert_targets - rollout.applied_targets).max() > 1e-3

@@ -173,3 +173,28 @@ def test_fitted_statistics_floor_the_std_per_field():
     stats.std["motor_velocities"][3] = np.nan
     with pytest.raises(ObservationLayoutError, match="'motor_velocities' is not finite"):
         stats.check()
+
+
+def test_tracking_integrals_integrate_clip_and_restart_per_rollout():
+    """I_v and I_w integrate gain * error * period, stay within their limits and restart at
+    each rollout's first tick; the field sits after the heading error."""
+    from drake_cassie.policy.observation import tracking_integrals
+
+    period, gains = 0.03, [2.0, 0.1, 1.0, 0.6]
+    commands = np.tile([0.5, 0.0, 0.9, 0.4], (6, 1))
+    speeds, yaw_rates = np.zeros(6), np.full(6, 0.1)
+    start = np.array([0, 0, 0, 3, 3, 3])
+    out = tracking_integrals(commands, speeds, yaw_rates, start, period, gains)
+    np.testing.assert_allclose(out[:3, 1], 0.3 * period * np.arange(1, 4))
+    np.testing.assert_allclose(out[3:, 1], out[:3, 1])
+    np.testing.assert_allclose(out[:3, 0], [0.03, 0.06, 0.09])
+    assert np.all(out[:, 0] <= 0.1)
+    out = tracking_integrals(np.tile([1.0, 0, 0.9, 0], (10, 1)), np.zeros(10), np.zeros(10),
+                             np.zeros(10, int), period, gains)
+    np.testing.assert_allclose(out[-1, 0], 0.1)  # held at the limit
+    config = ObservationConfig(tracking_integrals=gains)
+    assert [f.name for f in config.tick_fields][:4] == [
+        "command", "heading_error", "tracking_integral", "gait_clock"]
+    assert config.observation_size == ObservationConfig().observation_size + 2
+    with pytest.raises(ObservationLayoutError, match="tracking_integrals"):
+        ObservationConfig(tracking_integrals=[1.0, 0.1]).validate()
