@@ -52,6 +52,10 @@ class LegInverseKinematics:
         self._pelvis = plant.GetBodyByName(names.PELVIS_BODY)
         self._foot = plant.GetBodyByName(names.leg_name(side, "foot"))
         self._joints = [plant.GetJointByName(names.leg_name(side, j)) for j in IK_JOINTS]
+        foot_joint = self._joints[IK_JOINTS.index("foot")]
+        # The foot joint's axis in the foot body's frame.
+        self._foot_axis_F = (foot_joint.frame_on_child().GetFixedPoseInBodyFrame().rotation()
+                             .matrix() @ foot_joint.revolute_axis())
         self._springs = [plant.GetJointByName(names.leg_name(side, j)) for j in SPRING_JOINTS]
         self._lower = np.array([j.position_lower_limits()[0] for j in self._joints])
         self._upper = np.array([j.position_upper_limits()[0] for j in self._joints])
@@ -141,27 +145,30 @@ class LegInverseKinematics:
         J[5] = rod @ J_rod / np.linalg.norm(rod)
         return J
 
-    def level_sole_foot_angle(self, angles, iterations: int = 3) -> float:
+    def level_sole_foot_angle(self, angles) -> float:
         """Foot-joint angle (rad) that levels the sole, the other angles fixed.
 
         Call :meth:`set_pelvis_and_springs` with the *measured* pelvis pose
         first: this keeps a stance foot flat on the ground whatever the
-        pelvis does.
+        pelvis does. In closed form: turning the foot by t about its joint
+        axis a (world) turns the sole direction d about a, and its vertical
+        component A cos t + B sin t + C vanishes at the root nearest t = 0
+        (A = d_z - a_z (a.d), B = (a x d)_z, C = a_z (a.d)).
         """
-        q = np.asarray(angles, dtype=float).copy()
+        q = np.asarray(angles, dtype=float)
         foot = IK_JOINTS.index("foot")
-        eps = 1e-6
-        for _ in range(iterations):
-            _, d = self.sole_pose(q)
-            slope = d[2] / np.linalg.norm(d)
-            q[foot] += eps
-            _, d2 = self.sole_pose(q)
-            q[foot] -= eps
-            derivative = (d2[2] / np.linalg.norm(d2) - slope) / eps
-            if abs(derivative) < 1e-9:
-                break
-            q[foot] = np.clip(q[foot] - slope / derivative, self._lower[foot], self._upper[foot])
-        return float(q[foot])
+        _, d = self.sole_pose(q)
+        a = self._plant.EvalBodyPoseInWorld(self._context, self._foot).rotation().matrix() \
+            @ self._foot_axis_F
+        along = float(a @ d)
+        A, B, C = d[2] - a[2] * along, float(np.cross(a, d)[2]), a[2] * along
+        radius = np.hypot(A, B)
+        if radius < 1e-12:  # the axis is vertical: turning the foot cannot level the sole
+            return float(q[foot])
+        phase = np.arctan2(B, A)
+        spread = np.arccos(np.clip(-C / radius, -1.0, 1.0))
+        turn = min((wrap_angle(phase + spread), wrap_angle(phase - spread)), key=abs)
+        return float(np.clip(q[foot] + turn, self._lower[foot], self._upper[foot]))
 
     def solve(self, p_target_W, yaw_target: float, initial_angles) -> LegIkResult:
         """Joint angles putting the sole centre at ``p_target_W`` with heading ``yaw_target``.
@@ -177,7 +184,10 @@ class LegInverseKinematics:
             if np.max(np.abs(r)) < self._tolerance:
                 break
             J = self._jacobian(d, rod)
-            step = np.linalg.lstsq(J, -r, rcond=1e-8)[0]
+            try:
+                step = np.linalg.solve(J, -r)
+            except np.linalg.LinAlgError:  # a singular leg (knee at a limit): least squares
+                step = np.linalg.lstsq(J, -r, rcond=1e-8)[0]
             # Limit the step so a far target does not throw the leg around.
             scale = min(1.0, 0.5 / max(np.max(np.abs(step)), 1e-12))
             q = np.clip(q + scale * step, self._lower, self._upper)

@@ -58,3 +58,21 @@ def test_solve_reaches_a_moved_sole_target(standing, side):
     assert result.iterations <= 6
     np.testing.assert_allclose(ik.sole_pose(result.angles)[0], target, atol=1e-6)
     assert np.max(np.abs(ik.residual(result.angles, target, yaw))) < 1e-6
+
+
+@pytest.mark.parametrize("side", names.SIDES)
+def test_level_sole_foot_angle_levels_the_sole_in_one_evaluation(standing, side):
+    """From a sole tilted 0.3 rad by the foot joint (pelvis pitched and rolled), the closed-form
+    foot angle leaves a slope under 1e-9, and is the root nearest the current angle."""
+    plant, q = standing
+    ik, rest = leg_at_rest(plant, q, side)
+    foot = IK_JOINTS.index("foot")
+    level = ik.level_sole_foot_angle(rest)
+    for tilt in (-0.3, 0.3):
+        tilted = rest.copy()
+        tilted[foot] = level + tilt
+        angle = ik.level_sole_foot_angle(tilted)
+        tilted[foot] = angle
+        _, d = ik.sole_pose(tilted)
+        assert abs(d[2] / np.linalg.norm(d)) < 1e-9
+        assert angle == pytest.approx(level, abs=1e-9)
