@@ -182,7 +182,8 @@ class WalkingControllerConfig:
     # speed lagged the tracked command by ~0.6 s). Measured (seed 0, with
     # the yaw-rate integral): vx RMSE 0.112 -> 0.105 at 0.3 s, no fall;
     # 0.5 s fell in episode 16 (braking from 0.95 m/s into a crouch while
-    # turning); a vy lead of 0.3 s fell twice.
+    # turning); a vy lead of 0.3 s too (with a 1.5x speed feed-forward)
+    # fell twice.
     velocity_command_lead: list[float] = dataclasses.field(default_factory=lambda: [0.3, 0.0])
     swing_end_depth: float = 0.01
     footstep_freeze: float = 0.75

@@ -162,7 +162,8 @@ ACTION_FIELD = ObservationField(
 
 STATE_SIZE = sum(f.size for f in STATE_FIELDS)
 # Index in s of the pelvis velocity along the heading (vx of pelvis_velocity_in_heading).
-HEADING_SPEED_INDEX = 4 + 3
+HEADING_SPEED_INDEX = sum(f.size for f in STATE_FIELDS[:[f.name for f in STATE_FIELDS].index(
+    "pelvis_velocity_in_heading")])
 PAIR_SIZE = STATE_SIZE + ACTION_SIZE
 TICK_FIELDS = (COMMAND_FIELD, HEADING_ERROR_FIELD, GAIT_CLOCK_FIELD, *STATE_FIELDS)
 # Fields a layout may leave out (older checkpoints' statistics lack them).
@@ -236,8 +237,8 @@ class ObservationConfig:
         """The per-tick fields of this layout, in observation order."""
         if self.tracking_integrals is None:
             return TICK_FIELDS
-        return (COMMAND_FIELD, HEADING_ERROR_FIELD, TRACKING_INTEGRAL_FIELD, GAIT_CLOCK_FIELD,
-                *STATE_FIELDS)
+        after = TICK_FIELDS.index(HEADING_ERROR_FIELD) + 1
+        return (*TICK_FIELDS[:after], TRACKING_INTEGRAL_FIELD, *TICK_FIELDS[after:])
 
     @property
     def observation_size(self) -> int:
