@@ -114,21 +114,25 @@ LANDING_MODEL_SAGITTAL = {"landing_offset": [-0.027, 0.0], "landing_ratio": [0.2
 
 
 # Speed feed-forward table (m/s; rows z 0.80, 0.85, 0.90, 0.95, 1.00 m,
-# columns vx -0.5, -0.25, 0, 0.25, 0.5, 0.75, 1.0 m/s): half the value the
-# speed integral settled to at each fixed command under the previous default
-# (integral gain 1, no feed-forward; ``python -m
+# columns vx -0.5, -0.25, 0, 0.25, 0.5, 0.75, 1.0 m/s): 0.575 of the value
+# the speed integral settled to at each fixed command under an earlier
+# default (integral gain 1, no feed-forward; ``python -m
 # drake_cassie.experiments.footstep_accuracy --vx -0.5 -0.25 0 0.25 0.5 0.75 1.0
 # --height Z --duration 16 --settle 8``). The gait at z 1.0, vx -0.5 was
-# irregular (landing miss std 0.11 m, settled -0.47); -0.30 (before halving)
-# stands there. With integral gain 0.5, the full measured values (-0.47
-# kept) fell in 3 of 20 episodes, the full values with -0.30 in 2 of the 3
-# hardest (seed-0 episodes 9, 10, 16).
+# irregular (landing miss std 0.11 m, settled -0.47); -0.30 stands there.
+# The share is a trade between the speed's lag after a big change (the
+# integral winds the rest up, ~2 s) and the lateral wobble a hard braking
+# step stirs. Seed-0 evaluation, vx / vy RMSE (m/s), with the integral gain:
+# share 0.5 (gain 0.5) 0.105 / 0.078, (0.35) 0.104 / 0.078, (0.25) 0.103 /
+# 0.078; 0.575 (0.2, the default) 0.099 / 0.079; 0.625 (0.3) 0.098 / 0.080;
+# 0.75 (0.35) 0.094 / 0.083, (0.25) one fall; 0.875 (0.5) 0.100 / 0.098;
+# the whole values (0.5) fell in 2 of 20 (in an earlier gait, 3 of 20).
 SPEED_FEEDFORWARD = [
-    [-0.238, -0.139, -0.097, -0.041, 0.032, 0.164, 0.337],
-    [-0.210, -0.127, -0.096, -0.051, 0.012, 0.134, 0.296],
-    [-0.188, -0.120, -0.097, -0.056, -0.004, 0.115, 0.260],
-    [-0.163, -0.112, -0.101, -0.064, -0.026, 0.086, 0.226],
-    [-0.150, -0.084, -0.094, -0.077, -0.066, 0.026, 0.147]]
+    [-0.2737, -0.1598, -0.1115, -0.0471, 0.0368, 0.1886, 0.3876],
+    [-0.2415, -0.1460, -0.1104, -0.0586, 0.0138, 0.1541, 0.3404],
+    [-0.2162, -0.1380, -0.1115, -0.0644, -0.0046, 0.1323, 0.2990],
+    [-0.1875, -0.1288, -0.1162, -0.0736, -0.0299, 0.0989, 0.2599],
+    [-0.1725, -0.0966, -0.1081, -0.0885, -0.0759, 0.0299, 0.1690]]
 
 
 def landing_aim(lift_off_xy, footstep_xy, R_HW, offset, ratio, limit):
@@ -200,7 +204,7 @@ class WalkingControllerConfig:
         default_factory=lambda: [0.80, 0.85, 0.90, 0.95, 1.00])
     speed_feedforward: list[list[float]] = dataclasses.field(
         default_factory=lambda: [list(row) for row in SPEED_FEEDFORWARD])
-    speed_integral_gain: float = 0.5
+    speed_integral_gain: float = 0.2  # 1/s; 0.5, 0.75, 1.0 lagged more (see the table)
     speed_integral_limit: float = 1.0  # m/s
     # Integrate the speed error while the tracked vx is still slewing to a
     # new command (False: only once it has reached it -- conditional
