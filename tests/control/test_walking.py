@@ -43,9 +43,9 @@ def test_turning_changes_heading_with_the_commanded_sign():
 @pytest.mark.slow
 def test_turning_while_walking_keeps_the_velocity_along_the_heading():
     """0.6 m/s turning left at 0.5 rad/s: turn_velocity_lead turns the walked velocity toward
-    the inside of the turn (measured +0.075 m/s for the 0.107 m/s it asks; without it the gait,
-    turning at the commanded rate with the yaw-rate integral, drifts -0.102 m/s) and keeps the
-    drift off the heading under 0.04 m/s (measured -0.028)."""
+    the inside of the turn (measured +0.074 m/s for the 0.107 m/s it asks; without it the gait,
+    turning at the commanded rate with the yaw-rate integral, drifts -0.096 m/s) and keeps the
+    drift off the heading under 0.04 m/s (measured -0.022)."""
     vy = {}
     for name, spec in (("no lead", 'expert:{"turn_velocity_lead": 0.0}'), ("default", "expert")):
         run = run_walking(spec, *constant([0.6, 0.0, 0.95, 0.5], 8.0))
