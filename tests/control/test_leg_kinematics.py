@@ -61,7 +61,7 @@ def test_solve_reaches_a_moved_sole_target(standing, side):
 
 
 @pytest.mark.parametrize("side", names.SIDES)
-def test_level_sole_foot_angle_levels_the_sole_in_one_evaluation(standing, side):
+def test_level_sole_foot_angle_levels_the_sole_in_closed_form(standing, side):
     """From a sole tilted 0.3 rad by the foot joint (pelvis pitched and rolled), the closed-form
     foot angle leaves a slope under 1e-9, and is the root nearest the current angle."""
     plant, q = standing
