@@ -98,9 +98,11 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def parse_config(argv=None) -> tuple[TrainingConfig, Path, bool]:
-    """The TrainingConfig, run directory and progress flag from the command line."""
-    parser = _parser()
+def parse_config(argv=None, parser: argparse.ArgumentParser | None = None,
+                 ) -> tuple[TrainingConfig, Path, bool]:
+    """The TrainingConfig, run directory and progress flag from the command line
+    (``parser``: :func:`_parser` with more flags, which the caller reads again)."""
+    parser = parser or _parser()
     args = parser.parse_args(argv)
     data = json.loads(args.config.read_text()) if args.config is not None else {}
     config = config_from_dict(TrainingConfig, data)
