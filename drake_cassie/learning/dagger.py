@@ -146,9 +146,10 @@ def fit(model: PolicyModel, optimizer: torch.optim.Optimizer, arrays: TrainingAr
         config: TrainingConfig, iteration: int, *, progress: bool = True,
         steps: int | None = None, batch_size: int | None = None,
         scheduler: torch.optim.lr_scheduler.LRScheduler | None = None,
-        seed_stream: int = TRAINING_SEED_STREAM) -> list[float]:
+        seed_stream: int = TRAINING_SEED_STREAM, input_noise: float = 0.0) -> list[float]:
     """Adam steps of MSE on normalised targets (``config.gradient_steps`` of
-    ``config.batch_size`` unless given; ``scheduler`` stepped after each);
+    ``config.batch_size`` unless given; ``scheduler`` stepped after each;
+    ``input_noise``: std of Gaussian noise added to the normalised inputs);
     returns every step's loss (see :func:`tail_loss`)."""
     network = model.network
     steps = config.gradient_steps if steps is None else steps
@@ -161,7 +162,7 @@ def fit(model: PolicyModel, optimizer: torch.optim.Optimizer, arrays: TrainingAr
                leave=False)
     for step in bar:
         indices = rng.integers(0, arrays.num_samples, size=batch_size)
-        loss = batch_loss(network, arrays, indices)
+        loss = batch_loss(network, arrays, indices, input_noise=input_noise)
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
@@ -174,10 +175,16 @@ def fit(model: PolicyModel, optimizer: torch.optim.Optimizer, arrays: TrainingAr
     return losses
 
 
-def batch_loss(network, arrays: TrainingArrays, indices: np.ndarray) -> torch.Tensor:
-    """Mean squared error of the normalised targets of the samples ``indices``."""
+def batch_loss(network, arrays: TrainingArrays, indices: np.ndarray, *,
+               input_noise: float = 0.0) -> torch.Tensor:
+    """Mean squared error of the normalised targets of the samples ``indices``
+    (``input_noise``: std of Gaussian noise on the normalised inputs, a
+    regulariser; the labels stay the expert's at the true inputs)."""
     observation, history, labels = arrays.batch(indices)
     obs, hist = network.normalize_inputs(observation, history)
+    if input_noise > 0.0:
+        obs = obs + input_noise * torch.randn_like(obs)
+        hist = None if hist is None else hist + input_noise * torch.randn_like(hist)
     return torch.mean((network.forward_normalized(obs, hist)
                        - network.normalize_actions(labels)) ** 2)
 

@@ -74,6 +74,8 @@ class RefitRecord:
     held_out_curve: list[float] | None
     wall_time: float
     checkpoint: str
+    weight_decay: float = 0.0
+    input_noise: float = 0.0
 
 
 def _held_out_split(dataset: Dataset, fraction: float, rng: np.random.Generator):
@@ -98,15 +100,21 @@ def _held_out_loss(network, arrays: TrainingArrays | None, rng) -> float | None:
 def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | None = None,
           steps: int = 30000, batch_size: int = 1024, learning_rate: float = 1e-3,
           held_out: float = 0.05, seed: int = 0, fresh: bool = False,
+          weight_decay: float = 0.0, input_noise: float = 0.0,
           progress: bool = True) -> RefitRecord:
     """Refit iteration ``iteration`` (default: the last completed) of the run in ``run_dir``.
 
     ``fresh`` (or another ``architecture``) fits a new network instead of
-    warm-starting from the iteration's.
+    warm-starting from the iteration's. ``weight_decay`` > 0 uses AdamW with
+    that decoupled decay; ``input_noise`` is the std of Gaussian noise added
+    to the normalised inputs of every training batch (not the held-out's).
     """
     if steps < LOG_EVERY or batch_size < 1 or not learning_rate > 0:
         raise ValueError(f"refit needs steps >= {LOG_EVERY}, batch_size >= 1 and a positive "
                          f"learning rate; got {steps}, {batch_size}, {learning_rate}")
+    if not (weight_decay >= 0.0 and input_noise >= 0.0):
+        raise ValueError(f"weight_decay and input_noise must be >= 0; got {weight_decay}, "
+                         f"{input_noise}")
     paths = RunPaths(Path(run_dir))
     config = load_run_config(paths.root)
     source = iteration_record(paths.root, iteration)
@@ -132,7 +140,9 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     arrays = TrainingArrays(train_data, features, model.spec)
     held_arrays = None if held_data is None else TrainingArrays(held_data, features, model.spec)
 
-    optimizer = torch.optim.Adam(model.network.parameters(), lr=learning_rate)
+    optimizer = (torch.optim.AdamW(model.network.parameters(), lr=learning_rate,
+                                   weight_decay=weight_decay) if weight_decay > 0.0
+                 else torch.optim.Adam(model.network.parameters(), lr=learning_rate))
     scheduler = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=steps,
                                                            eta_min=0.01 * learning_rate)
     fit_config = dataclasses.replace(config, seed=seed)
@@ -146,7 +156,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
                   f"held-out {held}", flush=True)
         losses = fit(model, optimizer, arrays, fit_config, iteration * 100_000 + block,
                      progress=False, steps=LOG_EVERY, batch_size=batch_size,
-                     scheduler=scheduler, seed_stream=REFIT_SEED_STREAM)
+                     scheduler=scheduler, seed_stream=REFIT_SEED_STREAM,
+                     input_noise=input_noise)
         loss_curve.append(float(np.mean(losses)))
         held_curve.append(_held_out_loss(model.network, held_arrays, rng))
     wall = time.perf_counter() - start
@@ -158,9 +169,12 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         "seed": seed, "train_loss": tail_loss(loss_curve),
         "refit": {"steps": steps, "batch_size": batch_size, "learning_rate": learning_rate,
                   "warm_start": warm_start, "held_out_loss": held_curve[-1],
+                  "weight_decay": weight_decay, "input_noise": input_noise,
                   "source_architecture": config.network.architecture}})
+    regularised = (f"_wd{weight_decay:g}" if weight_decay else "") + (
+        f"_noise{input_noise:g}" if input_noise else "")
     name = (f"{architecture}{'' if warm_start else '_fresh'}_iteration_{iteration:03d}_steps_"
-            f"{steps}_samples_{dataset.num_samples:07d}")
+            f"{steps}_samples_{dataset.num_samples:07d}{regularised}")
     checkpoint = paths.root / "refits" / name
     save_policy(model, checkpoint)
     record = RefitRecord(
@@ -169,7 +183,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         held_out_samples=0 if held_arrays is None else held_arrays.num_samples,
         train_loss=tail_loss(loss_curve), held_out_loss=held_curve[-1], loss_curve=loss_curve,
         held_out_curve=None if held_arrays is None else held_curve, wall_time=wall,
-        checkpoint=str(checkpoint.relative_to(paths.root)))
+        checkpoint=str(checkpoint.relative_to(paths.root)), weight_decay=weight_decay,
+        input_noise=input_noise)
     log = paths.root / "refits.json"
     stored = json.loads(log.read_text()) if log.exists() else []
     stored = [r for r in stored if r["checkpoint"] != record.checkpoint]
@@ -194,13 +209,18 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--fresh", action="store_true",
                         help="fit a new network even for the run's own architecture")
+    parser.add_argument("--weight-decay", type=float, default=0.0,
+                        help="AdamW's decoupled weight decay (0: Adam)")
+    parser.add_argument("--input-noise", type=float, default=0.0,
+                        help="std of Gaussian noise on the normalised training inputs")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:
         record = refit(args.run_dir, iteration=args.iteration, architecture=args.architecture,
                        steps=args.steps, batch_size=args.batch_size,
                        learning_rate=args.learning_rate, held_out=args.held_out, seed=args.seed,
-                       fresh=args.fresh, progress=not args.quiet)
+                       fresh=args.fresh, weight_decay=args.weight_decay,
+                       input_noise=args.input_noise, progress=not args.quiet)
     except (ValueError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

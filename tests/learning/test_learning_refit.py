@@ -57,6 +57,23 @@ def test_refit_into_another_architecture_learns_from_scratch(toy_run):
     assert record.loss_curve[-1] < 0.5 * record.loss_curve[0]
 
 
+def test_regularised_refit_records_its_settings_and_fits_differently(toy_run):
+    """Weight decay and input noise change the fit (same seed, same batches) and are recorded."""
+    plain = refit(toy_run, fresh=True, steps=LOG_EVERY, batch_size=64, held_out=0.0,
+                  progress=False)
+    noisy = refit(toy_run, fresh=True, steps=LOG_EVERY, batch_size=64, held_out=0.0,
+                  weight_decay=1e-3, input_noise=0.1, progress=False)
+    assert noisy.checkpoint != plain.checkpoint and "_wd0.001_noise0.1" in noisy.checkpoint
+    assert (noisy.weight_decay, noisy.input_noise) == (1e-3, 0.1)
+    model = load_policy(toy_run / noisy.checkpoint)
+    assert model.spec.training["refit"]["input_noise"] == 0.1
+    a = load_policy(toy_run / plain.checkpoint).network.state_dict()
+    b = model.network.state_dict()
+    assert any(not torch.equal(a[k], b[k]) for k in a)
+    with pytest.raises(ValueError, match="input_noise"):
+        refit(toy_run, fresh=True, steps=LOG_EVERY, input_noise=-0.1, progress=False)
+
+
 def test_refit_and_ship_name_what_is_missing(toy_run, tmp_path):
     with pytest.raises(ValueError, match="iteration 5 is not in"):
         refit(toy_run, iteration=5, steps=LOG_EVERY, progress=False)
