@@ -87,18 +87,32 @@ def collect(config, run_dir: Path, drivers: list[str], chunks: int, *,
                             "total_samples": dataset.num_samples,
                             "wall_time": time.perf_counter() - start})
             dataset.save(paths.dataset)
-            iterations = sorted({r.iteration for r in dataset.rollouts})
-            _write_json(paths.progress, {
-                "completed_iterations": iterations[-1] + 1,
-                "iterations": [{"iteration": i, "driver": "collected", "checkpoint": None}
-                               for i in iterations]})
+            _write_progress(paths, dataset)
             _write_json(log, {"drivers": drivers, "chunks": records})
             if progress:
                 r = records[-1]
                 print(f"chunk {chunk} ({driver}): {r['rollouts']} rollouts, {r['falls']} fell, "
                       f"{r['samples']} new / {r['total_samples']} samples, "
                       f"{r['wall_time']:.0f} s", flush=True)
+    if dataset.rollouts:
+        _write_progress(paths, dataset)
     return records
+
+
+def _write_progress(paths: RunPaths, dataset: Dataset) -> None:
+    """progress.json as a run has it: one record per tag (0 expert, 1 policies), no training."""
+    records = []
+    for tag in sorted({r.iteration for r in dataset.rollouts}):
+        rollouts = [r for r in dataset.rollouts if r.iteration == tag]
+        records.append({
+            "iteration": tag, "driver": "expert" if tag == 0 else "policy",
+            "rollouts": len(rollouts), "new_samples": sum(r.samples for r in rollouts),
+            "total_samples": dataset.num_samples,
+            "falls": sum(r.fell_at is not None for r in rollouts),
+            "mean_rollout_duration": None, "on_policy_action_rms": None, "train_loss": None,
+            "checkpoint": None, "collected": True})
+    _write_json(paths.progress, {"completed_iterations": records[-1]["iteration"] + 1,
+                                 "iterations": records})
 
 
 def main(argv=None) -> int:

@@ -64,11 +64,12 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     shown_refit = refit_record or (record["initial_policy"] or {}).get("refit")
     figure = Figure(figsize=(7.0 if shown_refit is None else 10.5, 3.2))
     loss_axes, length_axes, *refit_axes = figure.subplots(1, 2 if shown_refit is None else 3)
-    samples = [r["total_samples"] for r in history]
-    loss_axes.plot(samples, [r["train_loss"] for r in history], "o-")
+    trained = [r for r in history if r["train_loss"] is not None]  # not collected-only data
+    loss_axes.plot([r["total_samples"] for r in trained], [r["train_loss"] for r in trained],
+                   "o-")
     loss_axes.set(xlabel="training samples", ylabel="training loss (normalised MSE)",
                   title=f"{name}: loss")
-    on_policy = [r for r in history if r["driver"] == "policy"]
+    on_policy = [r for r in trained if r["driver"] == "policy"]
     length_axes.plot([r["total_samples"] for r in on_policy],
                      [r["mean_rollout_duration"] for r in on_policy], "o-")
     length_axes.set(xlabel="training samples", ylabel="mean on-policy rollout (s)",

@@ -10,6 +10,7 @@ from drake_cassie.learning.config import TrainingConfig
 from drake_cassie.learning.dagger import run_training
 from drake_cassie.learning.dataset import Dataset
 from drake_cassie.learning.refit import LOG_EVERY, refit
+from drake_cassie.learning.ship import ship
 
 
 def _config(**changes):
@@ -50,10 +51,15 @@ def test_collect_alternates_drivers_tags_them_and_resumes(driver_checkpoint, tmp
         np.testing.assert_array_equal(before["plant_states"], after["plant_states"])
     assert json.loads((run / "collect.json").read_text())["drivers"] == drivers
 
-    # The directory is a run: a fresh refit takes it.
+    # The directory is a run: a fresh refit takes it, and ship ships that refit.
     fitted = refit(run, fresh=True, steps=LOG_EVERY, batch_size=32, held_out=0.0,
                    progress=False)
-    assert (run / fitted.checkpoint).with_suffix(".pt").exists()
+    assert fitted.train_samples == dataset.num_samples + sum(
+        r["samples"] for r in more[3:])
+    shipped = ship(run, "seeded", refit=fitted.checkpoint, destination=tmp_path / "policies")
+    record = json.loads((tmp_path / "policies" / "seeded_training.json").read_text())
+    assert shipped.exists() and record["samples"] == fitted.train_samples
+    assert [r["driver"] for r in record["iterations"]] == ["expert", "policy"]
 
 
 def test_collect_refuses_other_drivers_and_a_driver_list_without_the_expert(
