@@ -28,10 +28,15 @@ class CommandBox:
 
     Attributes:
       low, high: [vx_d (m/s), vy_d (m/s), z_d (m), yaw_rate_d (rad/s)].
+      edge_share: probability that a channel's value is instead one of its
+        two edges (either with probability 1/2), so more consecutive
+        commands are full reversals (hard-case mining); 0 draws exactly as
+        a plain uniform box.
     """
 
     low: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.85, 0.0])
     high: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 1.0, 0.0])
+    edge_share: float = 0.0
 
     def validate(self) -> None:
         for name in ("low", "high"):
@@ -43,11 +48,18 @@ class CommandBox:
         if np.any(np.asarray(self.low) > np.asarray(self.high)):
             raise ValueError(f"CommandBox.low must be <= high; got low {self.low}, "
                              f"high {self.high}")
+        if not 0.0 <= self.edge_share <= 1.0:
+            raise ValueError(f"CommandBox.edge_share must be in [0, 1]; got {self.edge_share}")
 
     def sample(self, rng: np.random.Generator, count: int = 1) -> np.ndarray:
         """``count`` commands (count, 4)."""
-        return rng.uniform(np.asarray(self.low, float), np.asarray(self.high, float),
-                           size=(count, len(self.low)))
+        low, high = np.asarray(self.low, float), np.asarray(self.high, float)
+        values = rng.uniform(low, high, size=(count, len(self.low)))
+        if self.edge_share > 0.0:
+            at_edge = rng.random(values.shape) < self.edge_share
+            edges = np.where(rng.random(values.shape) < 0.5, low, high)
+            values = np.where(at_edge, edges, values)
+        return values
 
 
 def default_command_box(expert: str) -> CommandBox:

@@ -195,7 +195,9 @@ def tail_loss(losses: list[float]) -> float:
 
 
 def _check_config(paths: RunPaths, config: TrainingConfig) -> None:
-    stored = json.loads(paths.config.read_text())
+    # Through the schema, so fields added since the run was made compare at their defaults.
+    stored = config_to_dict(config_from_dict(TrainingConfig, json.loads(paths.config.read_text())))
+    stored = json.loads(json.dumps(stored))
     requested = json.loads(json.dumps(config_to_dict(config)))
     differing = sorted(k for k in set(stored) | set(requested)
                        if k not in RESUMABLE_CHANGES and stored.get(k) != requested.get(k))

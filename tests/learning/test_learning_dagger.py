@@ -156,3 +156,37 @@ def test_cli_reports_a_missing_walking_expert(tmp_path, monkeypatch, capsys):
                          "--workers", "1", "--quiet"])
     assert status == 2
     assert "WalkingController is not available" in capsys.readouterr().err
+
+
+def test_edge_share_draws_box_edges_and_zero_keeps_the_uniform_draws():
+    box = CommandBox([-0.5, -0.3, 0.8, -0.6], [1.0, 0.3, 1.0, 0.6])
+    plain = box.sample(np.random.default_rng(4), 200)
+    same = dataclasses.replace(box, edge_share=0.0).sample(np.random.default_rng(4), 200)
+    np.testing.assert_array_equal(plain, same)  # old runs draw what they drew
+    edges = dataclasses.replace(box, edge_share=1.0).sample(np.random.default_rng(4), 200)
+    at_low, at_high = edges == np.array(box.low), edges == np.array(box.high)
+    assert np.all(at_low | at_high) and 0.35 < at_low.mean() < 0.65
+    half = dataclasses.replace(box, edge_share=0.5).sample(np.random.default_rng(4), 2000)
+    share = np.mean((half == np.array(box.low)) | (half == np.array(box.high)))
+    assert 0.45 < share < 0.55
+    assert np.all((half >= np.array(box.low)) & (half <= np.array(box.high)))
+    with pytest.raises(ValueError, match="edge_share"):
+        dataclasses.replace(box, edge_share=1.5).validate()
+
+
+def test_a_run_stored_before_a_new_config_field_still_resumes(tmp_path):
+    """A config.json without a field added since (here edge_share) compares at its default."""
+    config = dataclasses.replace(TOY, dagger_iterations=0, expert_rollouts=1,
+                                 rollouts_per_iteration=1, rollout_duration=0.3, gradient_steps=5,
+                                 num_workers=1)
+    run = tmp_path / "run"
+    run_training(config, run, progress=False)
+    stored = json.loads((run / "config.json").read_text())
+    del stored["command_box"]["edge_share"]
+    (run / "config.json").write_text(json.dumps(stored))
+    more = dataclasses.replace(config, dagger_iterations=1)
+    assert len(run_training(more, run, progress=False)) == 2
+    with pytest.raises(RunDirectoryError, match="command_box"):
+        run_training(dataclasses.replace(
+            more, command_box=dataclasses.replace(more.command_box, edge_share=0.5)), run,
+            progress=False)
