@@ -46,8 +46,6 @@ CHUNK_SEED_OFFSET = 10_000  # chunk c draws as iteration CHUNK_SEED_OFFSET + c o
 def collect(config, run_dir: Path, drivers: list[str], chunks: int, *,
             progress: bool = True) -> list[dict]:
     """Collect (or resume collecting) ``chunks`` chunks into ``run_dir``; returns the chunk records."""
-    if not drivers:
-        raise ValueError("collect needs at least one driver ('expert' or a checkpoint path)")
     if EXPERT_DRIVER not in drivers:
         raise ValueError("collect needs 'expert' among the drivers: normalisation is fitted "
                          "on the expert's rollouts")
@@ -94,8 +92,6 @@ def collect(config, run_dir: Path, drivers: list[str], chunks: int, *,
                 print(f"chunk {chunk} ({driver}): {r['rollouts']} rollouts, {r['falls']} fell, "
                       f"{r['samples']} new / {r['total_samples']} samples, "
                       f"{r['wall_time']:.0f} s", flush=True)
-    if dataset.rollouts:
-        _write_progress(paths, dataset)
     return records
 
 
