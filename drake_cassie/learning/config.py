@@ -20,6 +20,8 @@ from drake_cassie.policy.networks import ARCHITECTURES, NetworkConfig
 from drake_cassie.robot.cassie_plant import CassieConfig
 
 EXPERTS = ("standing", "walking")
+LEARNING_RATE_SCHEDULES = ("constant", "cosine")
+COSINE_FINAL_SHARE = 0.01  # a cosine schedule ends at this share of the initial rate
 
 
 @dataclasses.dataclass
@@ -102,7 +104,11 @@ class TrainingConfig:
         then visit states near the expert's instead of falling in a second.
       gradient_steps: Adam steps per iteration over the aggregated data.
       batch_size: samples per step.
-      learning_rate: Adam step size.
+      learning_rate: Adam step size (the initial one under a cosine schedule).
+      learning_rate_schedule: "constant", or "cosine": every iteration's
+        gradient steps decay the rate from learning_rate to 1 % of it (a warm
+        restart per iteration, Adam's moments kept), so each iteration ends
+        converged like a refit instead of at a constant rate.
       num_workers: parallel rollout processes ('spawn'); <= 1 runs in-process.
       policy_period: s between policy (and expert) ticks.
       gait_period: s, the gait clock's period.
@@ -130,6 +136,7 @@ class TrainingConfig:
     gradient_steps: int = 2000
     batch_size: int = 256
     learning_rate: float = 1e-3
+    learning_rate_schedule: str = "constant"
     num_workers: int = 2
     policy_period: float = 0.03
     gait_period: float = 0.8
@@ -159,6 +166,9 @@ class TrainingConfig:
         for name in ("action_noise_std", "initial_pelvis_velocity_std"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0; got {getattr(self, name)}")
+        if self.learning_rate_schedule not in LEARNING_RATE_SCHEDULES:
+            raise ValueError(f"Unknown learning_rate_schedule '{self.learning_rate_schedule}'. "
+                             f"Valid schedules are: {list(LEARNING_RATE_SCHEDULES)}")
         if not 0.0 <= self.expert_share_start <= 1.0:
             raise ValueError(f"expert_share_start must be in [0, 1]; got "
                              f"{self.expert_share_start}")

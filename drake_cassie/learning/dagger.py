@@ -41,7 +41,8 @@ import torch
 from pydrake.systems.framework import DiagramBuilder
 from tqdm import tqdm
 
-from drake_cassie.learning.config import TrainingConfig, config_from_dict, config_to_dict
+from drake_cassie.learning.config import (COSINE_FINAL_SHARE, TrainingConfig, config_from_dict,
+                                          config_to_dict)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
 from drake_cassie.learning.experts import (expert_command_slew_limits,
                                            expert_heading_error_limit,
@@ -175,6 +176,20 @@ def fit(model: PolicyModel, optimizer: torch.optim.Optimizer, arrays: TrainingAr
     return losses
 
 
+def iteration_scheduler(optimizer: torch.optim.Optimizer, config: TrainingConfig,
+                        ) -> torch.optim.lr_scheduler.LRScheduler | None:
+    """The learning-rate schedule of one iteration's gradient steps (None: constant rate).
+
+    "cosine" restarts at ``config.learning_rate`` and decays to
+    ``COSINE_FINAL_SHARE`` of it over ``config.gradient_steps``."""
+    for group in optimizer.param_groups:
+        group["lr"] = group["initial_lr"] = config.learning_rate
+    if config.learning_rate_schedule == "constant":
+        return None
+    return torch.optim.lr_scheduler.CosineAnnealingLR(
+        optimizer, T_max=config.gradient_steps, eta_min=COSINE_FINAL_SHARE * config.learning_rate)
+
+
 def batch_loss(network, arrays: TrainingArrays, indices: np.ndarray, *,
                input_noise: float = 0.0) -> torch.Tensor:
     """Mean squared error of the normalised targets of the samples ``indices``
@@ -292,7 +307,8 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
             if iteration == 0 and config.initial_policy is None:
                 model.spec.normalization = arrays.fit_normalization()
                 model.network.set_normalization(model.spec.normalization)
-            loss = tail_loss(fit(model, optimizer, arrays, config, iteration, progress=progress))
+            loss = tail_loss(fit(model, optimizer, arrays, config, iteration, progress=progress,
+                                 scheduler=iteration_scheduler(optimizer, config)))
             training_wall = time.perf_counter() - start
             model.spec.training = {
                 "expert": config.expert, "iteration": iteration, "samples": dataset.num_samples,

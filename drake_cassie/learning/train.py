@@ -8,6 +8,7 @@
         [--action-noise 0.005] [--initial-velocity-noise 0.01] \\
         [--expert-share-start 0.5] [--expert-share-iterations 10] \\
         [--gradient-steps 2000] [--batch-size 256] [--learning-rate 1e-3] \\
+        [--learning-rate-schedule constant|cosine] \\
         [--workers 2] [--seed 0] [--policy-period 0.03] [--time-step 0.0005] \\
         [--initial-dataset runs/other/dataset.npz] [--initial-policy CHECKPOINT]
         [--config training.json] [--quiet]
@@ -35,7 +36,7 @@ import json
 import sys
 from pathlib import Path
 
-from drake_cassie.learning.config import (EXPERTS, TrainingConfig, config_from_dict,
+from drake_cassie.learning.config import (EXPERTS, LEARNING_RATE_SCHEDULES, TrainingConfig, config_from_dict,
                                           default_command_box)
 from drake_cassie.learning.experts import ExpertError, expert_pd_gains
 from drake_cassie.policy.networks import ARCHITECTURES
@@ -51,7 +52,8 @@ FLAG_FIELDS = {
     "expert_share_start": "expert_share_start",
     "expert_share_iterations": "expert_share_iterations",
     "gradient_steps": "gradient_steps", "batch_size": "batch_size",
-    "learning_rate": "learning_rate", "workers": "num_workers", "seed": "seed",
+    "learning_rate": "learning_rate", "learning_rate_schedule": "learning_rate_schedule",
+    "workers": "num_workers", "seed": "seed",
     "policy_period": "policy_period", "time_step": "cassie.time_step",
     "initial_dataset": "initial_dataset", "initial_policy": "initial_policy",
 }
@@ -89,6 +91,9 @@ def _parser() -> argparse.ArgumentParser:
             ("policy-period", float, d.policy_period, " s"),
             ("time-step", float, d.cassie.time_step, " s, plant")):
         parser.add_argument(f"--{flag}", type=kind, help=f"default {default}{units}")
+    parser.add_argument("--learning-rate-schedule", choices=LEARNING_RATE_SCHEDULES,
+                        help="per iteration: constant (default) or cosine (decays to 1 %% of "
+                             "--learning-rate over each iteration's gradient steps)")
     parser.add_argument("--initial-dataset", type=str, default=None,
                         help="another run's dataset.npz: its rollouts join iteration 0's data")
     parser.add_argument("--initial-policy", type=str, default=None,

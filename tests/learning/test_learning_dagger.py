@@ -14,8 +14,8 @@ from pydrake.systems.analysis import Simulator
 from drake_cassie.diagrams import MakeCassieWalker
 from drake_cassie.learning import train
 from drake_cassie.learning.config import CommandBox, TrainingConfig, config_to_dict
-from drake_cassie.learning.dagger import (RunDirectoryError, load_run_config, rollout_tasks,
-                                          run_training)
+from drake_cassie.learning.dagger import (RunDirectoryError, iteration_scheduler,
+                                          load_run_config, rollout_tasks, run_training)
 from drake_cassie.learning.dataset import Dataset
 from drake_cassie.learning.rollout import run_rollout
 from drake_cassie.policy.checkpoint import load_policy, make_policy
@@ -139,8 +139,10 @@ def test_cli_overrides_a_config_file(tmp_path):
                                 "command_box": {"low": [0, 0, 0.9, 0], "high": [0, 0, 0.95, 0]}}))
     config, run_dir, progress = train.parse_config(
         ["--run-dir", str(tmp_path / "r"), "--config", str(path), "--seed", "5",
-         "--architecture", "cnn", "--iterations", "2", "--quiet"])
+         "--architecture", "cnn", "--iterations", "2", "--learning-rate-schedule", "cosine",
+         "--quiet"])
     assert (config.seed, config.cassie.time_step, config.network.architecture) == (5, 0.001, "cnn")
+    assert config.learning_rate_schedule == "cosine"
     assert config.dagger_iterations == 2 and config.command_box.high[2] == 0.95
     assert not progress and run_dir == tmp_path / "r"
     walking, _, _ = train.parse_config(["--run-dir", "r", "--expert", "walking"])
@@ -190,3 +192,24 @@ def test_a_run_stored_before_a_new_config_field_still_resumes(tmp_path):
         run_training(dataclasses.replace(
             more, command_box=dataclasses.replace(more.command_box, edge_share=0.5)), run,
             progress=False)
+
+
+def test_cosine_schedule_decays_each_iteration_and_restarts_the_next():
+    """Under "cosine" an iteration's steps end at 1 % of the rate; the next starts at it again."""
+    config = dataclasses.replace(TOY, gradient_steps=40, learning_rate=2e-3,
+                                 learning_rate_schedule="cosine")
+    weight = torch.nn.Parameter(torch.zeros(3))
+    optimizer = torch.optim.Adam([weight], lr=config.learning_rate)
+    for _ in range(2):
+        scheduler = iteration_scheduler(optimizer, config)
+        assert optimizer.param_groups[0]["lr"] == pytest.approx(2e-3)
+        rates = []
+        for _ in range(config.gradient_steps):
+            optimizer.step()
+            scheduler.step()
+            rates.append(optimizer.param_groups[0]["lr"])
+        assert np.all(np.diff(rates) < 0) and rates[-1] == pytest.approx(2e-5)
+    assert iteration_scheduler(optimizer, TOY) is None  # constant: the rate stays put
+    assert optimizer.param_groups[0]["lr"] == TOY.learning_rate
+    with pytest.raises(ValueError, match="learning_rate_schedule"):
+        dataclasses.replace(TOY, learning_rate_schedule="step").validate()
