@@ -88,6 +88,12 @@ class TrainingConfig:
       rollout_duration: s of simulated time per rollout (a fall ends it).
       command_hold: s each drawn command is held within a rollout.
       command_box: where commands are drawn.
+      excitation_share: probability that a rollout's commands are, instead
+        of box draws, a rollout-long window of the identification experiment's
+        composite excitation (random steps, ramps and a 0-1 Hz chirp on one
+        random channel about the nominal command; half the windows inside the
+        chirp), so the network also learns the commands it is identified
+        with. 0 draws exactly as before.
       action_noise_std: rad, Gaussian noise added to the expert's targets
         (fresh every tick) when the expert drives. The standing expert (ankle
         balance only, no stepping) falls within 4 s at 0.01 rad, holds at
@@ -129,6 +135,7 @@ class TrainingConfig:
     rollout_duration: float = 4.0
     command_hold: float = 2.0
     command_box: CommandBox = dataclasses.field(default_factory=CommandBox)
+    excitation_share: float = 0.0
     action_noise_std: float = 0.003
     initial_pelvis_velocity_std: float = 0.005
     expert_share_start: float = 0.0
@@ -169,6 +176,8 @@ class TrainingConfig:
         if self.learning_rate_schedule not in LEARNING_RATE_SCHEDULES:
             raise ValueError(f"Unknown learning_rate_schedule '{self.learning_rate_schedule}'. "
                              f"Valid schedules are: {list(LEARNING_RATE_SCHEDULES)}")
+        if not 0.0 <= self.excitation_share <= 1.0:
+            raise ValueError(f"excitation_share must be in [0, 1]; got {self.excitation_share}")
         if not 0.0 <= self.expert_share_start <= 1.0:
             raise ValueError(f"expert_share_start must be in [0, 1]; got "
                              f"{self.expert_share_start}")

@@ -41,6 +41,7 @@ import torch
 from pydrake.systems.framework import DiagramBuilder
 from tqdm import tqdm
 
+from drake_cassie import names
 from drake_cassie.learning.config import (COSINE_FINAL_SHARE, TrainingConfig, config_from_dict,
                                           config_to_dict)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
@@ -56,6 +57,7 @@ from drake_cassie.robot.cassie_plant import AddCassie
 # Config fields a resumed run may change: more iterations, other workers.
 RESUMABLE_CHANGES = ("dagger_iterations", "num_workers")
 TRAINING_SEED_STREAM = 1_000_003  # keeps batch draws apart from rollout draws
+EXCITATION_LENGTH = 500.0  # s, the composite excitation_window cuts its windows from
 
 
 class RunDirectoryError(ValueError):
@@ -128,19 +130,42 @@ def rollout_tasks(config: TrainingConfig, iteration: int,
     for index in range(count):
         rng = np.random.default_rng([config.seed, iteration, index])
         commands = config.command_box.sample(rng, holds)
+        command_times = config.command_hold * np.arange(holds)
         velocity = rng.normal(0.0, config.initial_pelvis_velocity_std, 3)
         noise = None
         if driver_checkpoint is None:
             noise = rng.normal(0.0, config.action_noise_std, (ticks, ACTION_SIZE))
+        if config.excitation_share > 0.0 and rng.random() < config.excitation_share:
+            command_times, commands = excitation_window(rng, config.rollout_duration)
         tasks.append(RolloutTask(
             iteration=iteration, index=index, expert=config.expert, cassie=config.cassie,
             policy_period=config.policy_period, duration=config.rollout_duration,
-            command_times=config.command_hold * np.arange(holds), command_values=commands,
+            command_times=command_times, command_values=commands,
             action_noise=noise,
             driver_checkpoint=None if driver_checkpoint is None else str(driver_checkpoint),
             initial_pelvis_velocity=velocity,
             expert_share=0.0 if driver_checkpoint is None else config.expert_share(iteration)))
     return tasks
+
+
+def excitation_window(rng: np.random.Generator, duration: float,
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Command times (s, from 0) and values (K x 4) of a ``duration`` s window of the
+    identification experiment's composite excitation on one random channel
+    (:func:`drake_cassie.experiments.identify.excitation_commands`, its own
+    random levels); half the windows lie inside the closing chirp."""
+    from drake_cassie.experiments.identify import LEAD_IN, excitation_commands
+    channel = int(rng.integers(len(names.COMMAND_CHANNELS)))
+    times, values, chirp = excitation_commands(channel, EXCITATION_LENGTH,
+                                               int(rng.integers(2**31)))
+    last_start = times[-1] - duration
+    chirp_start = LEAD_IN + chirp.start_time
+    start = (rng.uniform(min(chirp_start, last_start), last_start) if rng.random() < 0.5
+             else rng.uniform(0.0, last_start))
+    inside = (times > start) & (times < start + duration)
+    first = values[np.searchsorted(times, start, side="right") - 1]
+    return (np.concatenate([[0.0], times[inside] - start]),
+            np.vstack([first, values[inside]]))
 
 
 def fit(model: PolicyModel, optimizer: torch.optim.Optimizer, arrays: TrainingArrays,

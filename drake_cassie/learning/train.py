@@ -4,7 +4,7 @@
         --architecture mlp|cnn --run-dir runs/standing_mlp --iterations 4 \\
         [--expert-rollouts 8] [--rollouts-per-iteration 4] [--rollout-duration 4] \\
         [--command-hold 2] [--command-low VX VY Z YAW] [--command-high VX VY Z YAW] \\
-        [--command-edge-share 0] \\
+        [--command-edge-share 0] [--excitation-share 0] \\
         [--action-noise 0.005] [--initial-velocity-noise 0.01] \\
         [--expert-share-start 0.5] [--expert-share-iterations 10] \\
         [--gradient-steps 2000] [--batch-size 256] [--learning-rate 1e-3] \\
@@ -47,7 +47,7 @@ FLAG_FIELDS = {
     "expert_rollouts": "expert_rollouts", "rollouts_per_iteration": "rollouts_per_iteration",
     "rollout_duration": "rollout_duration", "command_hold": "command_hold",
     "command_low": "command_box.low", "command_high": "command_box.high",
-    "command_edge_share": "command_box.edge_share",
+    "command_edge_share": "command_box.edge_share", "excitation_share": "excitation_share",
     "action_noise": "action_noise_std", "initial_velocity_noise": "initial_pelvis_velocity_std",
     "expert_share_start": "expert_share_start",
     "expert_share_iterations": "expert_share_iterations",
@@ -102,6 +102,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--command-high", type=float, nargs=4, metavar=("VX", "VY", "Z", "YAW"))
     parser.add_argument("--command-edge-share", type=float,
                         help="probability a command channel is drawn at a box edge (default 0)")
+    parser.add_argument("--excitation-share", type=float,
+                        help="probability a rollout's commands are a window of the "
+                             "identification excitation (default 0)")
     parser.add_argument("--quiet", action="store_true",
                         help="no progress bars (a summary is printed at the end)")
     return parser

@@ -14,8 +14,9 @@ from pydrake.systems.analysis import Simulator
 from drake_cassie.diagrams import MakeCassieWalker
 from drake_cassie.learning import train
 from drake_cassie.learning.config import CommandBox, TrainingConfig, config_to_dict
-from drake_cassie.learning.dagger import (RunDirectoryError, iteration_scheduler,
-                                          load_run_config, rollout_tasks, run_training)
+from drake_cassie.learning.dagger import (RunDirectoryError, excitation_window,
+                                          iteration_scheduler, load_run_config, rollout_tasks,
+                                          run_training)
 from drake_cassie.learning.dataset import Dataset
 from drake_cassie.learning.rollout import run_rollout
 from drake_cassie.policy.checkpoint import load_policy, make_policy
@@ -213,3 +214,31 @@ def test_cosine_schedule_decays_each_iteration_and_restarts_the_next():
     assert optimizer.param_groups[0]["lr"] == TOY.learning_rate
     with pytest.raises(ValueError, match="learning_rate_schedule"):
         dataclasses.replace(TOY, learning_rate_schedule="step").validate()
+
+
+def test_excitation_windows_cut_the_identification_composite_and_zero_keeps_the_box():
+    """Windows last the rollout, excite one channel within its identification span about the
+    nominal command, and half of them lie in the chirp; share 0 draws the box as before."""
+    from drake_cassie.experiments.identify import AMPLITUDE_RANGES, NOMINAL_COMMAND
+    low = NOMINAL_COMMAND + np.array([a for a, _ in AMPLITUDE_RANGES]) - 1e-9
+    high = NOMINAL_COMMAND + np.array([b for _, b in AMPLITUDE_RANGES]) + 1e-9
+    sign_changes = []
+    for seed in range(40):
+        times, values = excitation_window(np.random.default_rng(seed), 30.0)
+        assert times[0] == 0.0 and 29.9 < times[-1] < 30.0 and np.all(np.diff(times) > 0)
+        assert np.all((values >= low) & (values <= high))
+        moved = np.ptp(values, axis=0) > 0
+        assert moved.sum() <= 1  # one channel excited, the others at nominal
+        channel = int(np.argmax(np.ptp(values, axis=0)))
+        centred = values[:, channel] - NOMINAL_COMMAND[channel]
+        sign_changes.append(np.sum(np.diff(np.sign(centred)) != 0))
+    assert 10 <= np.sum(np.array(sign_changes) >= 8) <= 30  # chirps cross nominal often
+    box = dataclasses.replace(TOY, expert="walking", command_box=CommandBox(
+        [-0.5, -0.3, 0.8, -0.6], [1.0, 0.3, 1.0, 0.6]))
+    plain = rollout_tasks(box, 0, None)
+    mixed = rollout_tasks(dataclasses.replace(box, excitation_share=1.0), 0, None)
+    for a, b in zip(plain, mixed):
+        np.testing.assert_array_equal(a.action_noise, b.action_noise)
+        assert len(b.command_times) > 100 and len(a.command_times) == 1
+    with pytest.raises(ValueError, match="excitation_share"):
+        dataclasses.replace(TOY, excitation_share=-0.1).validate()
