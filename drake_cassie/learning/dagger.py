@@ -211,8 +211,15 @@ def iteration_scheduler(optimizer: torch.optim.Optimizer, config: TrainingConfig
         group["lr"] = group["initial_lr"] = config.learning_rate
     if config.learning_rate_schedule == "constant":
         return None
+    return cosine_schedule(optimizer, config.gradient_steps, config.learning_rate)
+
+
+def cosine_schedule(optimizer: torch.optim.Optimizer, steps: int, learning_rate: float,
+                    ) -> torch.optim.lr_scheduler.CosineAnnealingLR:
+    """Cosine decay from ``learning_rate`` to ``COSINE_FINAL_SHARE`` of it over ``steps``
+    (DAgger's cosine iterations and refits)."""
     return torch.optim.lr_scheduler.CosineAnnealingLR(
-        optimizer, T_max=config.gradient_steps, eta_min=COSINE_FINAL_SHARE * config.learning_rate)
+        optimizer, T_max=steps, eta_min=COSINE_FINAL_SHARE * learning_rate)
 
 
 def batch_loss(network, arrays: TrainingArrays, indices: np.ndarray, *,

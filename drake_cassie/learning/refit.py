@@ -37,8 +37,7 @@ import numpy as np
 import torch
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_cassie.learning.config import COSINE_FINAL_SHARE
-from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, fit,
+from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, cosine_schedule, fit,
                                           load_run_config, new_policy_spec, tail_loss)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
 from drake_cassie.learning.ship import iteration_record
@@ -144,8 +143,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     optimizer = (torch.optim.AdamW(model.network.parameters(), lr=learning_rate,
                                    weight_decay=weight_decay) if weight_decay > 0.0
                  else torch.optim.Adam(model.network.parameters(), lr=learning_rate))
-    scheduler = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=steps,
-                                                           eta_min=COSINE_FINAL_SHARE * learning_rate)
+    scheduler = cosine_schedule(optimizer, steps, learning_rate)
     fit_config = dataclasses.replace(config, seed=seed)
     start = time.perf_counter()
     loss_curve, held_curve = [], []

@@ -36,8 +36,8 @@ import json
 import sys
 from pathlib import Path
 
-from drake_cassie.learning.config import (EXPERTS, LEARNING_RATE_SCHEDULES, TrainingConfig, config_from_dict,
-                                          default_command_box)
+from drake_cassie.learning.config import (EXPERTS, LEARNING_RATE_SCHEDULES, TrainingConfig,
+                                          config_from_dict, default_command_box)
 from drake_cassie.learning.experts import ExpertError, expert_pd_gains
 from drake_cassie.policy.networks import ARCHITECTURES
 
