@@ -94,6 +94,10 @@ class TrainingConfig:
         random channel about the nominal command; half the windows inside the
         chirp), so the network also learns the commands it is identified
         with. 0 draws exactly as before.
+      excitation_channels: the command channels (names.COMMAND_CHANNELS
+        names) a window may excite, drawn uniformly; all four by default.
+      excitation_chirp_share: probability a window lies inside the closing
+        chirp (else anywhere in the composite); 0.5 by default.
       action_noise_std: rad, Gaussian noise added to the expert's targets
         (fresh every tick) when the expert drives. The standing expert (ankle
         balance only, no stepping) falls within 4 s at 0.01 rad, holds at
@@ -136,6 +140,9 @@ class TrainingConfig:
     command_hold: float = 2.0
     command_box: CommandBox = dataclasses.field(default_factory=CommandBox)
     excitation_share: float = 0.0
+    excitation_channels: list[str] = dataclasses.field(
+        default_factory=lambda: list(names.COMMAND_CHANNELS))
+    excitation_chirp_share: float = 0.5
     action_noise_std: float = 0.003
     initial_pelvis_velocity_std: float = 0.005
     expert_share_start: float = 0.0
@@ -178,6 +185,13 @@ class TrainingConfig:
                              f"Valid schedules are: {list(LEARNING_RATE_SCHEDULES)}")
         if not 0.0 <= self.excitation_share <= 1.0:
             raise ValueError(f"excitation_share must be in [0, 1]; got {self.excitation_share}")
+        unknown = [c for c in self.excitation_channels if c not in names.COMMAND_CHANNELS]
+        if unknown or not self.excitation_channels:
+            raise ValueError(f"excitation_channels must be a non-empty subset of "
+                             f"{list(names.COMMAND_CHANNELS)}; got {self.excitation_channels}")
+        if not 0.0 <= self.excitation_chirp_share <= 1.0:
+            raise ValueError(f"excitation_chirp_share must be in [0, 1]; got "
+                             f"{self.excitation_chirp_share}")
         if not 0.0 <= self.expert_share_start <= 1.0:
             raise ValueError(f"expert_share_start must be in [0, 1]; got "
                              f"{self.expert_share_start}")

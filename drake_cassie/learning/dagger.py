@@ -34,6 +34,7 @@ import dataclasses
 import json
 import os
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -136,7 +137,9 @@ def rollout_tasks(config: TrainingConfig, iteration: int,
         if driver_checkpoint is None:
             noise = rng.normal(0.0, config.action_noise_std, (ticks, ACTION_SIZE))
         if config.excitation_share > 0.0 and rng.random() < config.excitation_share:
-            command_times, commands = excitation_window(rng, config.rollout_duration)
+            command_times, commands = excitation_window(
+                rng, config.rollout_duration, channels=config.excitation_channels,
+                chirp_share=config.excitation_chirp_share)
         tasks.append(RolloutTask(
             iteration=iteration, index=index, expert=config.expert, cassie=config.cassie,
             policy_period=config.policy_period, duration=config.rollout_duration,
@@ -148,19 +151,21 @@ def rollout_tasks(config: TrainingConfig, iteration: int,
     return tasks
 
 
-def excitation_window(rng: np.random.Generator, duration: float,
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def excitation_window(rng: np.random.Generator, duration: float, *,
+                      channels: Sequence[str] = names.COMMAND_CHANNELS,
+                      chirp_share: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """Command times (s, from 0) and values (K x 4) of a ``duration`` s window of the
-    identification experiment's composite excitation on one random channel
-    (:func:`drake_cassie.experiments.identify.excitation_commands`, its own
-    random levels); half the windows lie inside the closing chirp."""
+    identification experiment's composite excitation on one of ``channels``
+    drawn uniformly (:func:`drake_cassie.experiments.identify.excitation_commands`,
+    its own random levels); a ``chirp_share`` of the windows lie inside the
+    closing chirp, the rest anywhere."""
     from drake_cassie.experiments.identify import LEAD_IN, excitation_commands
-    channel = int(rng.integers(len(names.COMMAND_CHANNELS)))
+    channel = names.COMMAND_CHANNELS.index(channels[int(rng.integers(len(channels)))])
     times, values, chirp = excitation_commands(channel, EXCITATION_LENGTH,
                                                int(rng.integers(2**31)))
     last_start = times[-1] - duration
     chirp_start = LEAD_IN + chirp.start_time
-    start = (rng.uniform(min(chirp_start, last_start), last_start) if rng.random() < 0.5
+    start = (rng.uniform(min(chirp_start, last_start), last_start) if rng.random() < chirp_share
              else rng.uniform(0.0, last_start))
     inside = (times > start) & (times < start + duration)
     first = values[np.searchsorted(times, start, side="right") - 1]

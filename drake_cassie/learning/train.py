@@ -5,6 +5,7 @@
         [--expert-rollouts 8] [--rollouts-per-iteration 4] [--rollout-duration 4] \\
         [--command-hold 2] [--command-low VX VY Z YAW] [--command-high VX VY Z YAW] \\
         [--command-edge-share 0] [--excitation-share 0] \\
+        [--excitation-channels vx_desired ...] [--excitation-chirp-share 0.5] \\
         [--action-noise 0.005] [--initial-velocity-noise 0.01] \\
         [--expert-share-start 0.5] [--expert-share-iterations 10] \\
         [--gradient-steps 2000] [--batch-size 256] [--learning-rate 1e-3] \\
@@ -36,6 +37,7 @@ import json
 import sys
 from pathlib import Path
 
+from drake_cassie import names
 from drake_cassie.learning.config import (EXPERTS, LEARNING_RATE_SCHEDULES, TrainingConfig,
                                           config_from_dict, default_command_box)
 from drake_cassie.learning.experts import ExpertError, expert_pd_gains
@@ -48,6 +50,8 @@ FLAG_FIELDS = {
     "rollout_duration": "rollout_duration", "command_hold": "command_hold",
     "command_low": "command_box.low", "command_high": "command_box.high",
     "command_edge_share": "command_box.edge_share", "excitation_share": "excitation_share",
+    "excitation_channels": "excitation_channels",
+    "excitation_chirp_share": "excitation_chirp_share",
     "action_noise": "action_noise_std", "initial_velocity_noise": "initial_pelvis_velocity_std",
     "expert_share_start": "expert_share_start",
     "expert_share_iterations": "expert_share_iterations",
@@ -105,6 +109,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--excitation-share", type=float,
                         help="probability a rollout's commands are a window of the "
                              "identification excitation (default 0)")
+    parser.add_argument("--excitation-channels", nargs="+", choices=names.COMMAND_CHANNELS,
+                        help="channels an excitation window may excite (default all four)")
+    parser.add_argument("--excitation-chirp-share", type=float,
+                        help="probability an excitation window lies in the closing chirp "
+                             "(default 0.5)")
     parser.add_argument("--quiet", action="store_true",
                         help="no progress bars (a summary is printed at the end)")
     return parser

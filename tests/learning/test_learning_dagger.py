@@ -141,9 +141,12 @@ def test_cli_overrides_a_config_file(tmp_path):
     config, run_dir, progress = train.parse_config(
         ["--run-dir", str(tmp_path / "r"), "--config", str(path), "--seed", "5",
          "--architecture", "cnn", "--iterations", "2", "--learning-rate-schedule", "cosine",
+         "--excitation-channels", "vx_desired", "z_desired", "--excitation-chirp-share", "0.8",
          "--quiet"])
     assert (config.seed, config.cassie.time_step, config.network.architecture) == (5, 0.001, "cnn")
     assert config.learning_rate_schedule == "cosine"
+    assert config.excitation_channels == ["vx_desired", "z_desired"]
+    assert config.excitation_chirp_share == 0.8
     assert config.dagger_iterations == 2 and config.command_box.high[2] == 0.95
     assert not progress and run_dir == tmp_path / "r"
     walking, _, _ = train.parse_config(["--run-dir", "r", "--expert", "walking"])
@@ -242,3 +245,27 @@ def test_excitation_windows_cut_the_identification_composite_and_zero_keeps_the_
         assert len(b.command_times) > 100 and len(a.command_times) == 1
     with pytest.raises(ValueError, match="excitation_share"):
         dataclasses.replace(TOY, excitation_share=-0.1).validate()
+
+
+def test_excitation_windows_keep_to_the_chosen_channels_and_chirp_share():
+    """Windows on vx only move vx; a chirp share of 1 puts every window in the chirp
+    (crossing nominal often), 0 leaves most outside; unknown channels are refused."""
+    from drake_cassie.experiments.identify import NOMINAL_COMMAND
+    for chirp_share, low, high in ((1.0, 20, 20), (0.0, 0, 12)):
+        crossings = 0
+        for seed in range(20):
+            times, values = excitation_window(np.random.default_rng(seed), 30.0,
+                                              channels=["vx_desired"], chirp_share=chirp_share)
+            assert np.all(values[:, 1:] == NOMINAL_COMMAND[1:])
+            assert np.ptp(values[:, 0]) > 0
+            centred = values[:, 0] - NOMINAL_COMMAND[0]
+            crossings += np.sum(np.diff(np.sign(centred)) != 0) >= 8
+        assert low <= crossings <= high, (chirp_share, crossings)
+    config = dataclasses.replace(TOY, expert="walking", excitation_share=1.0,
+                                 excitation_channels=["yaw_rate_desired"])
+    for task in rollout_tasks(config, 0, None):
+        assert np.all(task.command_values[:, :3] == NOMINAL_COMMAND[:3])
+    with pytest.raises(ValueError, match="excitation_channels"):
+        dataclasses.replace(TOY, excitation_channels=["vx"]).validate()
+    with pytest.raises(ValueError, match="excitation_chirp_share"):
+        dataclasses.replace(TOY, excitation_chirp_share=1.5).validate()
