@@ -91,9 +91,10 @@ class TrainingConfig:
       excitation_share: probability that a rollout's commands are, instead
         of box draws, a rollout-long window of the identification experiment's
         composite excitation (random steps, ramps and a 0-1 Hz chirp on one
-        random channel about the nominal command; half the windows inside the
-        chirp), so the network also learns the commands it is identified
-        with. 0 draws exactly as before.
+        of excitation_channels about the nominal command; a share
+        excitation_chirp_share of the windows inside the chirp), so the
+        network also learns the commands it is identified with. 0 draws
+        exactly as before.
       excitation_channels: the command channels (names.COMMAND_CHANNELS
         names) a window may excite, drawn uniformly; all four by default.
       excitation_chirp_share: probability a window lies inside the closing
