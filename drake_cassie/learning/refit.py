@@ -2,7 +2,8 @@
 
     python -m drake_cassie.learning.refit --run-dir runs/walking_mlp_v2 \\
         [--iteration N] [--architecture mlp|cnn] [--steps 30000] [--batch-size 1024] \\
-        [--learning-rate 1e-3] [--held-out 0.05] [--seed 0] [--fresh] [--quiet]
+        [--learning-rate 1e-3] [--held-out 0.05] [--seed 0] [--fresh | --from-policy CKPT]
+        [--quiet]
 
 DAgger trains each iteration for a fixed number of Adam steps at a constant
 learning rate while the aggregate keeps growing with harder (recovery)
@@ -76,6 +77,7 @@ class RefitRecord:
     checkpoint: str
     weight_decay: float = 0.0
     input_noise: float = 0.0
+    from_policy: str | None = None
 
 
 def _held_out_split(dataset: Dataset, fraction: float, rng: np.random.Generator):
@@ -101,13 +103,14 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
           steps: int = 30000, batch_size: int = 1024, learning_rate: float = 1e-3,
           held_out: float = 0.05, seed: int = 0, fresh: bool = False,
           weight_decay: float = 0.0, input_noise: float = 0.0,
-          progress: bool = True) -> RefitRecord:
+          from_policy: Path | None = None, progress: bool = True) -> RefitRecord:
     """Refit iteration ``iteration`` (default: the last completed) of the run in ``run_dir``.
 
     ``fresh`` (or another ``architecture``) fits a new network instead of
     warm-starting from the iteration's. ``weight_decay`` > 0 uses AdamW with
     that decoupled decay; ``input_noise`` is the std of Gaussian noise added
     to the normalised inputs of every training batch (not the held-out's).
+    ``from_policy`` warm-starts from that checkpoint instead of the run's.
     """
     if steps < LOG_EVERY or batch_size < 1 or not learning_rate > 0:
         raise ValueError(f"refit needs steps >= {LOG_EVERY}, batch_size >= 1 and a positive "
@@ -119,16 +122,31 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     config = load_run_config(paths.root)
     source = iteration_record(paths.root, iteration)
     iteration = source["iteration"]
+    start_model = None
+    if from_policy is not None:
+        if fresh:
+            raise ValueError("--fresh and --from-policy exclude each other")
+        start_model = load_policy(from_policy)
+        own = start_model.spec.network.architecture
+        if architecture not in (None, own):
+            raise ValueError(f"--from-policy {from_policy} is a {own}; asked for {architecture}")
+        architecture = own
     architecture = architecture or config.network.architecture
     if architecture not in ARCHITECTURES:
         raise ValueError(f"architecture must be one of {ARCHITECTURES}; got {architecture!r}")
-    warm_start = architecture == config.network.architecture and not fresh
+    warm_start = start_model is not None or (architecture == config.network.architecture
+                                             and not fresh)
+    if warm_start and start_model is None and source.get("checkpoint") is None:
+        raise ValueError(f"iteration {iteration} of {run_dir} has no network to warm-start "
+                         f"from (a collected or pooled run); use --fresh or --from-policy")
 
     torch.set_num_threads(1)
     plant = AddCassie(DiagramBuilder(), config.cassie).plant
     features = StateFeatureExtractor(plant)
     dataset = Dataset.load(paths.dataset).keep_iterations_before(iteration + 1)
-    if warm_start:
+    if start_model is not None:
+        model = start_model
+    elif warm_start:
         model = load_policy(paths.root / source["checkpoint"])
     else:
         spec = new_policy_spec(plant, config, architecture)
@@ -169,10 +187,13 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         "refit": {"steps": steps, "batch_size": batch_size, "learning_rate": learning_rate,
                   "warm_start": warm_start, "held_out_loss": held_curve[-1],
                   "weight_decay": weight_decay, "input_noise": input_noise,
+                  "from_policy": None if from_policy is None else str(from_policy),
                   "source_architecture": config.network.architecture}})
     regularised = (f"_wd{weight_decay:g}" if weight_decay else "") + (
         f"_noise{input_noise:g}" if input_noise else "")
-    name = (f"{architecture}{'' if warm_start else '_fresh'}_iteration_{iteration:03d}_steps_"
+    origin = ("_fresh" if not warm_start else
+              "" if from_policy is None else f"_from_{Path(from_policy).name}")
+    name = (f"{architecture}{origin}_iteration_{iteration:03d}_steps_"
             f"{steps}_samples_{dataset.num_samples:07d}{regularised}")
     checkpoint = paths.root / "refits" / name
     save_policy(model, checkpoint)
@@ -183,7 +204,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         train_loss=tail_loss(loss_curve), held_out_loss=held_curve[-1], loss_curve=loss_curve,
         held_out_curve=None if held_arrays is None else held_curve, wall_time=wall,
         checkpoint=str(checkpoint.relative_to(paths.root)), weight_decay=weight_decay,
-        input_noise=input_noise)
+        input_noise=input_noise, from_policy=None if from_policy is None else str(from_policy))
     log = paths.root / "refits.json"
     stored = json.loads(log.read_text()) if log.exists() else []
     stored = [r for r in stored if r["checkpoint"] != record.checkpoint]
@@ -212,6 +233,8 @@ def main(argv=None) -> int:
                         help="AdamW's decoupled weight decay (0: Adam)")
     parser.add_argument("--input-noise", type=float, default=0.0,
                         help="std of Gaussian noise on the normalised training inputs")
+    parser.add_argument("--from-policy", type=Path, default=None,
+                        help="warm start from this checkpoint instead of the run's network")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:
@@ -219,7 +242,8 @@ def main(argv=None) -> int:
                        steps=args.steps, batch_size=args.batch_size,
                        learning_rate=args.learning_rate, held_out=args.held_out, seed=args.seed,
                        fresh=args.fresh, weight_decay=args.weight_decay,
-                       input_noise=args.input_noise, progress=not args.quiet)
+                       input_noise=args.input_noise, from_policy=args.from_policy,
+                       progress=not args.quiet)
     except (ValueError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
