@@ -10,9 +10,11 @@ yaw rate [-0.6, 0.6] rad/s), each for 2-5 s, and starts from the standing
 fixed point. Reported: falls; steady-state tracking RMSE per channel,
 computed from 1 s averages of the measured outputs after 1 s of settling
 following each command change (stepping oscillation averaged out), versus
-the command. Each episode is saved as it finishes (``.npz`` + ``.json``); a
-rerun skips finished episodes. Targets: 0 falls, RMSE vx <= 0.10 m/s,
-vy <= 0.08 m/s, z <= 0.02 m, yaw rate <= 0.10 rad/s.
+the command. Each episode is saved as it finishes (``.npz`` + ``.json``, in
+``<results>/<actor>/seed_<seed>/``); a rerun skips finished episodes (and
+refuses a stored episode whose logged commands are not this schedule's).
+Targets: 0 falls, RMSE vx <= 0.10 m/s, vy <= 0.08 m/s, z <= 0.02 m, yaw
+rate <= 0.10 rad/s.
 """
 
 from __future__ import annotations
@@ -100,11 +102,22 @@ def _episode(args) -> EpisodeResult:
     times, commands = random_command_schedule(rng, duration)
     if stem.with_name(stem.name + ".json").exists():
         run = WalkingRun.load(stem)
+        check_stored_commands(run, times, commands, stem)
     else:
         run = run_walking(actor, times, commands)
         run.save(stem)
     return EpisodeResult(index, run.fell_at, run.fall_reason, *settled_windows(run, times),
                          run.real_time_factor)
+
+
+def check_stored_commands(run: WalkingRun, times, commands, stem) -> None:
+    """Raise if a stored episode was not driven by this schedule (another seed or duration):
+    its logged command must be the schedule's piecewise-constant command at every log time."""
+    segment = np.minimum(np.searchsorted(times, run.time, side="right") - 1, len(commands) - 1)
+    if len(run.time) == 0 or not np.allclose(run.command, commands[segment], atol=1e-9):
+        raise ValueError(f"{stem}.npz holds an episode driven by other commands than this "
+                         f"evaluation's (another --seed or --duration?); remove it or use "
+                         f"another --results")
 
 
 def evaluate(actor: str, episodes: int, duration: float, seed: int, workers: int,
@@ -228,7 +241,7 @@ def main(argv=None) -> int:
                              "0.5 m/s with these forces (N), --push-trials times each")
     parser.add_argument("--push-trials", type=int, default=10)
     args = parser.parse_args(argv)
-    results_dir = args.results / results_name(args.actor)
+    results_dir = args.results / results_name(args.actor) / f"seed_{args.seed}"
     results = evaluate(args.actor, args.episodes, args.duration, args.seed, args.workers,
                        results_dir) if args.episodes > 0 else []
     summary = summarize(results)

@@ -1,8 +1,10 @@
 """The walking evaluation's bookkeeping: settled windows, the tracking envelope, result names."""
 
 import numpy as np
+import pytest
 
-from drake_cassie.experiments.evaluate_walking import (EpisodeResult, results_name,
+from drake_cassie.experiments.evaluate_walking import (EpisodeResult, _episode,
+                                                       random_command_schedule, results_name,
                                                        settled_windows, summarize,
                                                        tracking_envelope)
 from drake_cassie.experiments.walking_runs import WalkingRun
@@ -46,3 +48,18 @@ def test_long_actor_specs_get_distinct_result_names():
     assert results_name("policy:models/policies/mlp_walking") == \
         "policy_models_policies_mlp_walking"
     assert len(results_name(a)) == 80 and results_name(a) != results_name(b)
+
+
+def test_a_stored_episode_is_reused_only_for_the_schedule_that_drove_it(tmp_path):
+    """Episode 0 of seed 0 stored; seed 0 reuses it without simulating, seed 1 refuses it."""
+    times, commands = random_command_schedule(np.random.default_rng([0, 0]), 6.0)
+    time = np.arange(1, 601) * 0.01
+    segment = np.minimum(np.searchsorted(times, time, side="right") - 1, len(commands) - 1)
+    logged = commands[segment]
+    WalkingRun("stored", time, logged, logged.copy(), np.zeros((600, 3)), 6.0, None, None,
+               1.0).save(tmp_path / "episode_000")
+    result = _episode(("no-such-actor", 0, 0, 6.0, str(tmp_path)))
+    assert result.fell_at is None and len(result.errors) > 0
+    np.testing.assert_allclose(result.errors, 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="driven by other commands"):
+        _episode(("no-such-actor", 0, 1, 6.0, str(tmp_path)))
