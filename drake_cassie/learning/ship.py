@@ -59,6 +59,9 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
               "shipped_iteration": iteration, "samples": chosen["total_samples"],
               "iterations": history, "refit": refit_record,
               "initial_policy": _initial_policy_record(run_config.get("initial_policy"))}
+    pooled = run_dir / "pool.json"  # a pooled run (learning.pool): where its rollouts came from
+    if pooled.exists():
+        record["pool"] = json.loads(pooled.read_text())
     (destination / f"{name}_training.json").write_text(json.dumps(record, indent=1))
     # The refit shipped, or the one the run started from (its own panel).
     shown_refit = refit_record or (record["initial_policy"] or {}).get("refit")

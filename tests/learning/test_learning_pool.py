@@ -12,6 +12,7 @@ from drake_cassie.learning.dagger import run_training
 from drake_cassie.learning.dataset import Dataset
 from drake_cassie.learning.pool import main, pool
 from drake_cassie.learning.refit import LOG_EVERY, refit
+from drake_cassie.learning.ship import ship
 from drake_cassie.policy.checkpoint import load_policy
 
 
@@ -64,6 +65,10 @@ def test_pool_keeps_each_rollout_once_and_tags_drivers(two_runs, tmp_path):
         np.testing.assert_array_equal(tuned.spec.normalization.mean[name], mean)
     assert any(not torch.equal(a, b) for a, b in zip(start.network.state_dict().values(),
                                                      tuned.network.state_dict().values()))
+    ship(tmp_path / "pooled", "pooled", refit=fitted.checkpoint,
+         destination=tmp_path / "policies")
+    shipped = json.loads((tmp_path / "policies" / "pooled_training.json").read_text())
+    assert shipped["pool"] == record and shipped["refit"]["from_policy"] == str(dagger / "policy")
     with pytest.raises(ValueError, match="is a mlp; asked for cnn"):
         refit(tmp_path / "pooled", from_policy=dagger / "policy", architecture="cnn",
               steps=LOG_EVERY, progress=False)
