@@ -16,19 +16,19 @@ from drake_cassie.learning.ship import ship
 from drake_cassie.policy.checkpoint import load_policy
 
 
-def _config(**changes):
-    base = dict(expert="standing", seed=3, dagger_iterations=1, expert_rollouts=2,
-                rollouts_per_iteration=2, rollout_duration=0.6, command_hold=0.3,
-                gradient_steps=20, batch_size=32, num_workers=1)
-    return TrainingConfig(**dict(base, **changes))
+TINY_STANDING_RUN = dict(expert="standing", expert_rollouts=2, rollouts_per_iteration=2,
+                        rollout_duration=0.6, command_hold=0.3, gradient_steps=20,
+                        batch_size=32, num_workers=1)
 
 
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
     """A collected seed run, and a DAgger run that starts from its dataset (so holds it)."""
     root = tmp_path_factory.mktemp("pool")
-    collect(_config(dagger_iterations=0), root / "seed", ["expert"], 1, progress=False)
-    run_training(_config(seed=4, initial_dataset=str(root / "seed" / "dataset.npz")),
+    collect(TrainingConfig(seed=3, dagger_iterations=0, **TINY_STANDING_RUN), root / "seed",
+            ["expert"], 1, progress=False)
+    run_training(TrainingConfig(seed=4, dagger_iterations=1, **TINY_STANDING_RUN,
+                                initial_dataset=str(root / "seed" / "dataset.npz")),
                  root / "dagger", progress=False)
     return root / "seed", root / "dagger"
 
