@@ -54,13 +54,14 @@ def pool(run_dir: Path, sources: list[Path]) -> dict:
     paths = RunPaths(Path(run_dir))
     if paths.dataset.exists():
         raise ValueError(f"{paths.root} already holds a dataset; pool into another --run-dir")
-    configs = []
     for source in sources:
         source_paths = RunPaths(Path(source))
         for needed in (source_paths.config, source_paths.dataset):
             if not needed.exists():
                 raise FileNotFoundError(f"source run {source} has no {needed.name}")
-        configs.append(config_to_dict(load_run_config(source_paths.root)))
+    first = load_run_config(Path(sources[0]))
+    configs = [config_to_dict(first)] + [config_to_dict(load_run_config(Path(source)))
+                                         for source in sources[1:]]
     for source, config in zip(sources[1:], configs[1:]):
         for field in SHARED_FIELDS:
             if json.dumps(config[field], sort_keys=True) != json.dumps(configs[0][field],
@@ -73,27 +74,24 @@ def pool(run_dir: Path, sources: list[Path]) -> dict:
     pooled, seen, records = Dataset(), set(), []
     for source in sources:
         dataset = Dataset.load(RunPaths(Path(source)).dataset)
-        taken, samples = [], 0
+        taken = samples = 0
         for position, (arrays, summary) in enumerate(zip(dataset.rollout_arrays(),
                                                          dataset.rollouts)):
             digest = rollout_digest(arrays)
             if digest in seen:
                 continue
             seen.add(digest)
-            taken.append(position)
+            taken += 1
             samples += summary.samples
-        for position in taken:
-            summary = dataset.rollouts[position]
             tag = EXPERT_TAG if summary.driver == "expert" else POLICY_TAG
             pooled.extend(dataset.select_rollouts([position]), tag)
-        records.append({"source": str(source), "rollouts": len(taken), "samples": samples,
-                        "duplicates_skipped": len(dataset.rollouts) - len(taken)})
+        records.append({"source": str(source), "rollouts": taken, "samples": samples,
+                        "duplicates_skipped": len(dataset.rollouts) - taken})
     if not any(r.iteration == EXPERT_TAG for r in pooled.rollouts):
         raise ValueError("the sources hold no expert-driven rollout: a fresh network's "
                          "normalisation is fitted on them")
 
-    config = load_run_config(Path(sources[0]))
-    config = dataclasses.replace(config, initial_dataset=None, initial_policy=None)
+    config = dataclasses.replace(first, initial_dataset=None, initial_policy=None)
     paths.root.mkdir(parents=True, exist_ok=True)
     _write_json(paths.config, config_to_dict(config))
     pooled.save(paths.dataset)
