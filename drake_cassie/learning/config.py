@@ -130,6 +130,10 @@ class TrainingConfig:
         a new network starts from an earlier run's aggregate.
       initial_policy: checkpoint path, or None. Iteration 0 fine-tunes it
         (its spec and normalisation are kept) instead of a fresh network.
+      mirror_images: train on every rollout and its left-right mirror image
+        (``drake_cassie.learning.mirror``): twice the states per rollout.
+      training_threads: torch intra-op threads of the training steps (the
+        rollouts and the steps take turns, so both cores can train).
     """
 
     expert: str = "standing"
@@ -159,6 +163,8 @@ class TrainingConfig:
     cassie: CassieConfig = dataclasses.field(default_factory=CassieConfig)
     initial_dataset: str | None = None
     initial_policy: str | None = None
+    mirror_images: bool = False
+    training_threads: int = 1
 
     def validate(self) -> None:
         if self.expert not in EXPERTS:
@@ -170,7 +176,7 @@ class TrainingConfig:
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0; got {getattr(self, name)}")
         for name in ("expert_rollouts", "rollouts_per_iteration", "gradient_steps",
-                     "batch_size"):
+                     "batch_size", "training_threads"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1; got {getattr(self, name)}")
         for name in ("rollout_duration", "command_hold", "learning_rate", "policy_period",

@@ -46,6 +46,7 @@ from drake_cassie import names
 from drake_cassie.learning.config import (COSINE_FINAL_SHARE, TrainingConfig, config_from_dict,
                                           config_to_dict)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
+from drake_cassie.learning.mirror import SagittalMirror, with_mirror_images
 from drake_cassie.learning.experts import (expert_command_slew_limits,
                                            expert_heading_error_limit,
                                            expert_tracking_integrals, make_expert)
@@ -56,7 +57,7 @@ from drake_cassie.policy.observation import ACTION_SIZE, StateFeatureExtractor
 from drake_cassie.robot.cassie_plant import AddCassie
 
 # Config fields a resumed run may change: more iterations, other workers.
-RESUMABLE_CHANGES = ("dagger_iterations", "num_workers")
+RESUMABLE_CHANGES = ("dagger_iterations", "num_workers", "training_threads")
 TRAINING_SEED_STREAM = 1_000_003  # keeps batch draws apart from rollout draws
 EXCITATION_LENGTH = 500.0  # s, the composite excitation_window cuts its windows from
 
@@ -297,10 +298,14 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
     if completed >= config.iterations:
         return records
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(config.training_threads)
     plant = AddCassie(DiagramBuilder(), config.cassie).plant
     make_expert(config.expert, plant, config.policy_period)  # fail here, not in a worker
     features = StateFeatureExtractor(plant)
+    training_data = lambda data: data
+    if config.mirror_images:
+        sagittal = SagittalMirror(plant)
+        training_data = lambda data: with_mirror_images(data, sagittal, config.gait_period)
     if completed == 0:
         dataset = Dataset()
         if config.initial_dataset is not None:
@@ -340,7 +345,7 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
             for rollout in rollouts:
                 dataset.add(rollout)
             start = time.perf_counter()
-            arrays = TrainingArrays(dataset, features, model.spec)
+            arrays = TrainingArrays(training_data(dataset), features, model.spec)
             if iteration == 0 and config.initial_policy is None:
                 model.spec.normalization = arrays.fit_normalization()
                 model.network.set_normalization(model.spec.normalization)
@@ -350,7 +355,8 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
             model.spec.training = {
                 "expert": config.expert, "iteration": iteration, "samples": dataset.num_samples,
                 "expert_samples": sum(r.samples for r in dataset.rollouts if r.driver == "expert"),
-                "seed": config.seed, "train_loss": loss}
+                "seed": config.seed, "train_loss": loss,
+                "mirror_images": config.mirror_images}
             name = f"iteration_{iteration:03d}_samples_{dataset.num_samples:07d}"
             checkpoint = paths.checkpoints / name
             dataset.save(paths.dataset)

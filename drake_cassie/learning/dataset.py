@@ -99,6 +99,26 @@ class Dataset:
             kept.rollouts.append(self.rollouts[i])
         return kept
 
+    def mapped(self, transform) -> "Dataset":
+        """The same rollouts (tags kept), each one's arrays replaced by ``transform(arrays)``."""
+        out = Dataset()
+        for chunk, summary in zip(self._chunks, self.rollouts):
+            new = {k: np.asarray(v) for k, v in transform(dict(chunk)).items()}
+            if set(new) != set(ARRAYS) or any(len(new[k]) != summary.samples for k in ARRAYS):
+                raise ValueError(f"rollout {summary.iteration}/{summary.index}: a transform "
+                                 f"must return {ARRAYS}, {summary.samples} ticks each")
+            out._chunks.append(new)
+            out.rollouts.append(summary)
+        return out
+
+    def joined(self, other: "Dataset") -> "Dataset":
+        """A dataset of this one's rollouts followed by ``other``'s (tags kept)."""
+        out = Dataset()
+        for source in (self, other):
+            out._chunks.extend(source._chunks)
+            out.rollouts.extend(source.rollouts)
+        return out
+
     def rollout_arrays(self) -> list[dict[str, np.ndarray]]:
         """Each rollout's arrays (keys ``ARRAYS``), in the order added."""
         return [dict(c) for c in self._chunks]

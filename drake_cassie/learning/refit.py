@@ -41,6 +41,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, cosine_schedule, fit,
                                           load_run_config, new_policy_spec, tail_loss)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
+from drake_cassie.learning.mirror import SagittalMirror, with_mirror_images
 from drake_cassie.learning.ship import iteration_record
 from drake_cassie.policy.checkpoint import load_policy, make_policy, save_policy
 from drake_cassie.policy.networks import ARCHITECTURES
@@ -78,6 +79,7 @@ class RefitRecord:
     weight_decay: float = 0.0
     input_noise: float = 0.0
     from_policy: str | None = None
+    mirror_images: bool = False
 
 
 def _held_out_split(dataset: Dataset, fraction: float, rng: np.random.Generator):
@@ -103,7 +105,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
           steps: int = 30000, batch_size: int = 1024, learning_rate: float = 1e-3,
           held_out: float = 0.05, seed: int = 0, fresh: bool = False,
           weight_decay: float = 0.0, input_noise: float = 0.0,
-          from_policy: Path | None = None, progress: bool = True) -> RefitRecord:
+          from_policy: Path | None = None, mirror: bool = False,
+          threads: int = 1, progress: bool = True) -> RefitRecord:
     """Refit iteration ``iteration`` (default: the last completed) of the run in ``run_dir``.
 
     ``fresh`` (or another ``architecture``) fits a new network instead of
@@ -111,6 +114,9 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     that decoupled decay; ``input_noise`` is the std of Gaussian noise added
     to the normalised inputs of every training batch (not the held-out's).
     ``from_policy`` warm-starts from that checkpoint instead of the run's.
+    ``mirror`` adds every rollout's left-right mirror image
+    (:mod:`drake_cassie.learning.mirror`; a held-out rollout's image is held
+    out too); ``threads`` is torch's intra-op thread count.
     """
     if steps < LOG_EVERY or batch_size < 1 or not learning_rate > 0:
         raise ValueError(f"refit needs steps >= {LOG_EVERY}, batch_size >= 1 and a positive "
@@ -140,21 +146,29 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         raise ValueError(f"iteration {iteration} of {run_dir} has no network to warm-start "
                          f"from (a collected or pooled run); use --fresh or --from-policy")
 
-    torch.set_num_threads(1)
+    if threads < 1:
+        raise ValueError(f"threads must be >= 1; got {threads}")
+    torch.set_num_threads(threads)
     plant = AddCassie(DiagramBuilder(), config.cassie).plant
     features = StateFeatureExtractor(plant)
     dataset = Dataset.load(paths.dataset).keep_iterations_before(iteration + 1)
+    mirrored = (lambda data: data)
+    if mirror:
+        sagittal = SagittalMirror(plant)
+        mirrored = lambda data: with_mirror_images(data, sagittal, config.gait_period)
     if start_model is not None:
         model = start_model
     elif warm_start:
         model = load_policy(paths.root / source["checkpoint"])
     else:
         spec = new_policy_spec(plant, config, architecture)
-        expert_data = dataset.keep_iterations_before(1)
+        expert_data = mirrored(dataset.keep_iterations_before(1))
         spec.normalization = TrainingArrays(expert_data, features, spec).fit_normalization()
         model = make_policy(spec, seed=seed)
     rng = np.random.default_rng([seed, iteration, REFIT_SEED_STREAM])
     train_data, held_data = _held_out_split(dataset, held_out, rng)
+    train_data = mirrored(train_data)
+    held_data = None if held_data is None else mirrored(held_data)
     arrays = TrainingArrays(train_data, features, model.spec)
     held_arrays = None if held_data is None else TrainingArrays(held_data, features, model.spec)
 
@@ -181,7 +195,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
 
     model.spec.training = dict(model.spec.training, **{
         "expert": config.expert, "iteration": iteration, "samples": dataset.num_samples,
-        "trained_samples": arrays.num_samples,
+        "trained_samples": arrays.num_samples, "mirror_images": mirror,
         "expert_samples": sum(r.samples for r in dataset.rollouts if r.driver == "expert"),
         "seed": seed, "train_loss": tail_loss(loss_curve),
         "refit": {"steps": steps, "batch_size": batch_size, "learning_rate": learning_rate,
@@ -190,7 +204,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
                   "from_policy": None if from_policy is None else str(from_policy),
                   "source_architecture": config.network.architecture}})
     regularised = (f"_wd{weight_decay:g}" if weight_decay else "") + (
-        f"_noise{input_noise:g}" if input_noise else "")
+        f"_noise{input_noise:g}" if input_noise else "") + ("_mirror" if mirror else "")
     origin = ("_fresh" if not warm_start else
               "" if from_policy is None else f"_from_{Path(from_policy).name}")
     name = (f"{architecture}{origin}_iteration_{iteration:03d}_steps_"
@@ -204,7 +218,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         train_loss=tail_loss(loss_curve), held_out_loss=held_curve[-1], loss_curve=loss_curve,
         held_out_curve=None if held_arrays is None else held_curve, wall_time=wall,
         checkpoint=str(checkpoint.relative_to(paths.root)), weight_decay=weight_decay,
-        input_noise=input_noise, from_policy=None if from_policy is None else str(from_policy))
+        input_noise=input_noise, from_policy=None if from_policy is None else str(from_policy),
+        mirror_images=mirror)
     log = paths.root / "refits.json"
     stored = json.loads(log.read_text()) if log.exists() else []
     stored = [r for r in stored if r["checkpoint"] != record.checkpoint]
@@ -235,6 +250,10 @@ def main(argv=None) -> int:
                         help="std of Gaussian noise on the normalised training inputs")
     parser.add_argument("--from-policy", type=Path, default=None,
                         help="warm start from this checkpoint instead of the run's network")
+    parser.add_argument("--mirror", action="store_true",
+                        help="also train on each rollout's left-right mirror image")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch intra-op threads (1 leaves a core to a running collect)")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     try:
@@ -243,7 +262,7 @@ def main(argv=None) -> int:
                        learning_rate=args.learning_rate, held_out=args.held_out, seed=args.seed,
                        fresh=args.fresh, weight_decay=args.weight_decay,
                        input_noise=args.input_noise, from_policy=args.from_policy,
-                       progress=not args.quiet)
+                       mirror=args.mirror, threads=args.threads, progress=not args.quiet)
     except (ValueError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

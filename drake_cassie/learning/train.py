@@ -60,6 +60,7 @@ FLAG_FIELDS = {
     "workers": "num_workers", "seed": "seed",
     "policy_period": "policy_period", "time_step": "cassie.time_step",
     "initial_dataset": "initial_dataset", "initial_policy": "initial_policy",
+    "mirror": "mirror_images", "training_threads": "training_threads",
 }
 
 
@@ -92,6 +93,7 @@ def _parser() -> argparse.ArgumentParser:
             ("learning-rate", float, d.learning_rate, ""),
             ("workers", int, d.num_workers, " rollout processes"),
             ("seed", int, d.seed, ""),
+            ("training-threads", int, d.training_threads, " torch threads of the training steps"),
             ("policy-period", float, d.policy_period, " s"),
             ("time-step", float, d.cassie.time_step, " s, plant")):
         parser.add_argument(f"--{flag}", type=kind, help=f"default {default}{units}")
@@ -114,6 +116,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--excitation-chirp-share", type=float,
                         help="probability an excitation window lies in the closing chirp "
                              "(default 0.5)")
+    parser.add_argument("--mirror", action="store_true", default=None,
+                        help="also train on each rollout's left-right mirror image")
     parser.add_argument("--quiet", action="store_true",
                         help="no progress bars (a summary is printed at the end)")
     return parser
