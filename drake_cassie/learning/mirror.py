@@ -192,9 +192,8 @@ class SagittalMirror:
         return worst
 
     def _pair_sign(self, left, right) -> float:
-        plant = self._plant
-        if abs(plant.get_body(left.child_body().index()).default_mass()
-               - plant.get_body(right.child_body().index()).default_mass()) > MASS_TOLERANCE:
+        if abs(left.child_body().default_mass()
+               - right.child_body().default_mass()) > MASS_TOLERANCE:
             raise MirrorError(f"bodies '{left.child_body().name()}' and "
                               f"'{right.child_body().name()}' have unequal masses")
         base = self._zero_configuration
