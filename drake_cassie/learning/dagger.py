@@ -46,7 +46,7 @@ from drake_cassie import names
 from drake_cassie.learning.config import (COSINE_FINAL_SHARE, TrainingConfig, config_from_dict,
                                           config_to_dict)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
-from drake_cassie.learning.mirror import SagittalMirror, with_mirror_images
+from drake_cassie.learning import mirror
 from drake_cassie.learning.experts import (expert_command_slew_limits,
                                            expert_heading_error_limit,
                                            expert_tracking_integrals, make_expert)
@@ -302,10 +302,7 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
     plant = AddCassie(DiagramBuilder(), config.cassie).plant
     make_expert(config.expert, plant, config.policy_period)  # fail here, not in a worker
     features = StateFeatureExtractor(plant)
-    training_data = lambda data: data
-    if config.mirror_images:
-        sagittal = SagittalMirror(plant)
-        training_data = lambda data: with_mirror_images(data, sagittal, config.gait_period)
+    training_data = mirror.training_data(plant, config.gait_period, config.mirror_images)
     if completed == 0:
         dataset = Dataset()
         if config.initial_dataset is not None:

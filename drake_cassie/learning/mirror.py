@@ -72,11 +72,12 @@ class SagittalMirror:
         q_source, q_sign = np.arange(nq), np.ones(nq)
         v_source, v_sign = np.arange(nv), np.ones(nv)
         joints = {}
+        self._zero_configuration = None  # joint angles 0, pelvis level at W's origin
         for i in range(plant.num_joints()):
             joint = plant.get_joint(JointIndex(i))
             if joint.num_positions() == 7 and joint.num_velocities() == 6:  # the floating base
                 q0, v0 = joint.position_start(), joint.velocity_start()
-                self._zero_configuration = np.zeros(nq)  # joint angles 0, pelvis level at W's origin
+                self._zero_configuration = np.zeros(nq)
                 self._zero_configuration[q0] = 1.0
                 q_sign[q0:q0 + 7] = [1, -1, 1, -1, 1, -1, 1]
                 v_sign[v0:v0 + 6] = [-1, 1, -1, 1, -1, 1]
@@ -87,7 +88,7 @@ class SagittalMirror:
                 raise MirrorError(f"joint '{joint.name()}' ({joint.type_name()}) has "
                                   f"{joint.num_positions()} positions; the mirror knows only "
                                   "the floating base and one-degree-of-freedom joints")
-        if not hasattr(self, "_zero_configuration"):
+        if self._zero_configuration is None:
             raise MirrorError("the plant has no floating base to mirror")
         self._pairs = self._pair_joints(joints)
         error = self._mirror_error(self._zero_configuration, self._zero_configuration)
@@ -213,6 +214,15 @@ class SagittalMirror:
 def with_mirror_images(dataset: Dataset, mirror: SagittalMirror, gait_period: float) -> Dataset:
     """``dataset``'s rollouts followed by their mirror images (same tags): twice the ticks."""
     return dataset.joined(dataset.mapped(lambda arrays: mirror.rollout(arrays, gait_period)))
+
+
+def training_data(plant: MultibodyPlant, gait_period: float, mirror: bool):
+    """What a fit trains on, as a function of a dataset: the dataset itself, or with
+    ``mirror`` the dataset and its mirror images (``refit --mirror``, ``train --mirror``)."""
+    if not mirror:
+        return lambda dataset: dataset
+    sagittal = SagittalMirror(plant)
+    return lambda dataset: with_mirror_images(dataset, sagittal, gait_period)
 
 
 def _partner(name: str) -> str:

@@ -41,7 +41,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, cosine_schedule, fit,
                                           load_run_config, new_policy_spec, tail_loss)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
-from drake_cassie.learning.mirror import SagittalMirror, with_mirror_images
+from drake_cassie.learning.mirror import training_data
 from drake_cassie.learning.ship import iteration_record
 from drake_cassie.policy.checkpoint import load_policy, make_policy, save_policy
 from drake_cassie.policy.networks import ARCHITECTURES
@@ -152,10 +152,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     plant = AddCassie(DiagramBuilder(), config.cassie).plant
     features = StateFeatureExtractor(plant)
     dataset = Dataset.load(paths.dataset).keep_iterations_before(iteration + 1)
-    mirrored = (lambda data: data)
-    if mirror:
-        sagittal = SagittalMirror(plant)
-        mirrored = lambda data: with_mirror_images(data, sagittal, config.gait_period)
+    mirrored = training_data(plant, config.gait_period, mirror)
     if start_model is not None:
         model = start_model
     elif warm_start:
