@@ -3,6 +3,7 @@
     python -m drake_cassie.learning.ship --run-dir runs/walking_mlp --name mlp_walking
         [--iteration N]   (default: the latest)
         [--refit refits/<name>]   (a refit of iteration N, see learning.refit)
+        [--plant-time-step S]     (the plant step the shipped policy runs with)
 
 Copies ``<run>/checkpoints/iteration_<N>_samples_<n>.{pt,json}`` (or the
 refit checkpoint) to ``models/policies/<name>.{pt,json}`` and writes
@@ -10,6 +11,14 @@ refit checkpoint) to ``models/policies/<name>.{pt,json}`` and writes
 network's own rollouts, wall times, the refit's record) and
 ``<name>_training.png`` (loss and on-policy rollout length versus training
 samples; the refit's loss curves) beside it.
+
+A run may collect its rollouts on a coarser plant than the one its policy
+is meant for (``train --time-step 0.001``: 1 ms steps simulate about 1.7x
+faster than Cassie's standard 0.5 ms). ``--plant-time-step`` then ships the
+policy for the given step: the sidecar's ``plant.time_step`` (what
+evaluations build the plant with) is set to it, and
+``training.trained_plant_time_step`` keeps the step it was trained on.
+The policy's ticks must stay whole multiples of the new step.
 """
 
 import argparse
@@ -21,6 +30,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from drake_cassie.paths import POLICIES_DIR
+from drake_cassie.policy.checkpoint import load_policy, save_policy
+
+PERIOD_TOLERANCE = 1e-9  # policy ticks per plant step must be whole to this
 
 
 def iteration_record(run_dir: Path, iteration: int | None = None) -> dict:
@@ -36,12 +48,14 @@ def iteration_record(run_dir: Path, iteration: int | None = None) -> dict:
 
 
 def ship(run_dir: Path, name: str, iteration: int | None = None,
-         destination: Path = POLICIES_DIR, refit: str | None = None) -> Path:
+         destination: Path = POLICIES_DIR, refit: str | None = None,
+         plant_time_step: float | None = None) -> Path:
     progress = json.loads((run_dir / "progress.json").read_text())
     records = progress["iterations"]
     refit_record = None
     if refit is not None:
-        refits = json.loads((run_dir / "refits.json").read_text())
+        refits_path = run_dir / "refits.json"
+        refits = json.loads(refits_path.read_text()) if refits_path.exists() else []
         refit_record = next((r for r in refits if r["checkpoint"] == refit), None)
         if refit_record is None:
             raise ValueError(f"refit {refit!r} not in {run_dir / 'refits.json'}; it has "
@@ -53,6 +67,8 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     stem = run_dir / (chosen["checkpoint"] if refit_record is None else refit)
     for suffix in (".pt", ".json"):
         shutil.copyfile(stem.with_name(stem.name + suffix), destination / f"{name}{suffix}")
+    if plant_time_step is not None:
+        retarget_plant_time_step(destination / name, plant_time_step)
     history = [r for r in records if r["iteration"] <= iteration]
     run_config = json.loads((run_dir / "config.json").read_text())
     record = {"run_config": run_config,
@@ -93,6 +109,22 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     return destination / f"{name}.pt"
 
 
+def retarget_plant_time_step(checkpoint: Path, time_step: float) -> None:
+    """Rewrite ``checkpoint`` to run on a plant of ``time_step`` s (weights unchanged)."""
+    model = load_policy(checkpoint)
+    spec = model.spec
+    ticks = spec.policy_period / time_step if time_step > 0 else float("nan")
+    if not (np.isfinite(ticks) and abs(ticks - round(ticks)) < PERIOD_TOLERANCE
+            and round(ticks) >= 1):
+        raise ValueError(f"--plant-time-step {time_step} s: the policy ticks every "
+                         f"{spec.policy_period} s, which must be a whole number of plant "
+                         f"steps")
+    if spec.plant_time_step != time_step:
+        spec.training = {**spec.training, "trained_plant_time_step": spec.plant_time_step}
+        spec.plant_time_step = time_step
+        save_policy(model, checkpoint)
+
+
 def _initial_policy_record(initial_policy: str | None) -> dict | None:
     """Where a run's starting checkpoint came from: its refit record, if it was a refit."""
     if initial_policy is None:
@@ -117,8 +149,13 @@ def main(argv=None):
     parser.add_argument("--iteration", type=int, default=None)
     parser.add_argument("--refit", default=None,
                         help="a refit checkpoint of the run, e.g. refits/mlp_iteration_052_...")
+    parser.add_argument("--plant-time-step", type=float, default=None,
+                        help="s, plant step the shipped policy runs with (default: the one "
+                             "it was trained on)")
     args = parser.parse_args(argv)
-    print(f"wrote {ship(args.run_dir, args.name, args.iteration, refit=args.refit)}")
+    path = ship(args.run_dir, args.name, args.iteration, refit=args.refit,
+                plant_time_step=args.plant_time_step)
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":

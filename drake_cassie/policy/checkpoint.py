@@ -54,7 +54,10 @@ class PolicySpec:
       nominal_motor_positions: rad, MOTOR_JOINTS order; pads the action
         history before the first tick.
       policy_period: s between policy ticks (0.03 s: 60 plant steps at 2 kHz).
-      plant_time_step: s, plant period the policy was trained with.
+      plant_time_step: s, plant period the policy runs with: the one it was
+        trained with, unless shipped for another (``learning.ship
+        --plant-time-step``; ``training['trained_plant_time_step']`` then
+        keeps the training one).
       pd_gains: joint-side [kp (N*m/rad), kd (N*m*s/rad)] per motor joint the
         policy was trained with (its actions only mean something through them).
       training: provenance (expert, samples, iteration, seed, ...).

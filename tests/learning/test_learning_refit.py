@@ -93,6 +93,20 @@ def test_ship_copies_a_refit_with_its_record(toy_run, tmp_path):
     assert shipped["shipped_iteration"] == 0 and (tmp_path / "toy_training.png").exists()
 
 
+def test_ship_for_another_plant_step_keeps_the_weights_and_records_the_training_step(
+        toy_run, tmp_path):
+    trained = load_policy(ship(toy_run, "as_trained", destination=tmp_path))
+    path = ship(toy_run, "coarse", destination=tmp_path, plant_time_step=0.001)
+    shipped = load_policy(path)
+    assert trained.spec.plant_time_step == 0.0005
+    assert shipped.spec.plant_time_step == 0.001
+    assert shipped.spec.training["trained_plant_time_step"] == 0.0005
+    for key, value in trained.network.state_dict().items():
+        assert torch.equal(value, shipped.network.state_dict()[key]), key
+    with pytest.raises(ValueError, match="0.0007 s.*whole number of plant steps"):
+        ship(toy_run, "uneven", destination=tmp_path, plant_time_step=0.0007)
+
+
 def test_training_observations_use_the_shaped_command_when_the_spec_asks(toy_run):
     """A spec with slew limits sees the command ramp from rest; one without, the raw command."""
     from pydrake.systems.framework import DiagramBuilder
