@@ -105,6 +105,7 @@ def test_ship_for_another_plant_step_keeps_the_weights_and_records_the_training_
         assert torch.equal(value, shipped.network.state_dict()[key]), key
     with pytest.raises(ValueError, match="0.0007 s.*whole number of plant steps"):
         ship(toy_run, "uneven", destination=tmp_path, plant_time_step=0.0007)
+    assert not list(tmp_path.glob("uneven*"))
 
 
 def test_training_observations_use_the_shaped_command_when_the_spec_asks(toy_run):
