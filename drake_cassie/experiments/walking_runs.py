@@ -110,7 +110,7 @@ def make_actor_factory(spec: str) -> tuple[Callable, CassieConfig]:
         from drake_cassie.robot.cassie_plant import JointPdGains
         model = load_policy(arguments)
         spec = model.spec
-        # The plant the policy was trained with: its time step and PD gains.
+        # The plant the policy runs with (its sidecar): time step and PD gains.
         gains = {joint: JointPdGains(*kp_kd) for joint, kp_kd in (spec.pd_gains or {}).items()}
         config = CassieConfig(pd_gains=gains) if gains else CassieConfig()
         if spec.plant_time_step:
