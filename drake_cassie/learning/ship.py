@@ -30,9 +30,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from drake_cassie.paths import POLICIES_DIR
-from drake_cassie.policy.checkpoint import load_policy, read_spec, save_policy
-
-PERIOD_TOLERANCE = 1e-9  # policy ticks per plant step must be whole to this
+from drake_cassie.policy.checkpoint import (PolicyModel, check_plant_time_step, load_policy,
+                                           save_policy)
 
 
 def iteration_record(run_dir: Path, iteration: int | None = None) -> dict:
@@ -65,12 +64,11 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     iteration = chosen["iteration"]
     destination.mkdir(parents=True, exist_ok=True)
     stem = run_dir / (chosen["checkpoint"] if refit_record is None else refit)
-    if plant_time_step is not None:  # before anything is written
-        check_whole_ticks(read_spec(stem).policy_period, plant_time_step)
-    for suffix in (".pt", ".json"):
-        shutil.copyfile(stem.with_name(stem.name + suffix), destination / f"{name}{suffix}")
-    if plant_time_step is not None:
-        retarget_plant_time_step(destination / name, plant_time_step)
+    if plant_time_step is None:
+        for suffix in (".pt", ".json"):
+            shutil.copyfile(stem.with_name(stem.name + suffix), destination / f"{name}{suffix}")
+    else:
+        save_policy(for_plant_time_step(load_policy(stem), plant_time_step), destination / name)
     history = [r for r in records if r["iteration"] <= iteration]
     run_config = json.loads((run_dir / "config.json").read_text())
     record = {"run_config": run_config,
@@ -111,24 +109,18 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     return destination / f"{name}.pt"
 
 
-def check_whole_ticks(policy_period: float, time_step: float) -> None:
-    """Raise ValueError unless ``policy_period`` (s) is a whole number of ``time_step`` s."""
-    ticks = policy_period / time_step if time_step > 0 else float("nan")
-    if not (np.isfinite(ticks) and abs(ticks - round(ticks)) < PERIOD_TOLERANCE
-            and round(ticks) >= 1):
-        raise ValueError(f"plant time step {time_step} s: the policy ticks every "
-                         f"{policy_period} s, which must be a whole number of plant steps")
-
-
-def retarget_plant_time_step(checkpoint: Path, time_step: float) -> None:
-    """Rewrite ``checkpoint`` to run on a plant of ``time_step`` s (weights unchanged)."""
-    model = load_policy(checkpoint)
+def for_plant_time_step(model: PolicyModel, time_step: float) -> PolicyModel:
+    """``model`` set to run on a plant of ``time_step`` s (weights unchanged; the step it
+    was trained on kept as ``training['trained_plant_time_step']``)."""
+    if not (np.isfinite(time_step) and time_step > 0):
+        raise ValueError(f"plant time step must be a positive number of seconds; got "
+                         f"{time_step}")
+    check_plant_time_step(model.spec.policy_period, time_step)
     spec = model.spec
-    check_whole_ticks(spec.policy_period, time_step)
     if spec.plant_time_step != time_step:
         spec.training = {**spec.training, "trained_plant_time_step": spec.plant_time_step}
         spec.plant_time_step = time_step
-        save_policy(model, checkpoint)
+    return model
 
 
 def _initial_policy_record(initial_policy: str | None) -> dict | None:

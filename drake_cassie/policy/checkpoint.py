@@ -39,6 +39,9 @@ CHECKPOINT_FORMAT_VERSION = 1
 ENCODER_HISTORY_DURATION = 2.0  # s of (state, action) history the CNN encoder sees (paper)
 
 
+RATIO_TOLERANCE = 1e-9  # policy ticks per plant step are whole to this
+
+
 class CheckpointError(ValueError):
     """A policy checkpoint is missing, corrupted, or does not match the code or the plant."""
 
@@ -79,6 +82,16 @@ class PolicyModel:
 
     spec: PolicySpec
     network: PolicyNetwork
+
+
+def check_plant_time_step(policy_period: float, time_step: float) -> None:
+    """Raise CheckpointError unless ``policy_period`` is a whole number of ``time_step``
+    (both s, the step positive)."""
+    ratio = policy_period / time_step
+    if abs(ratio - round(ratio)) > RATIO_TOLERANCE * max(1.0, ratio) or round(ratio) < 1:
+        raise CheckpointError(
+            f"policy_period {policy_period} s is not a whole number of plant "
+            f"time steps ({time_step} s); ratio {ratio}")
 
 
 def plant_pd_gains(plant: MultibodyPlant) -> dict[str, list[float]]:

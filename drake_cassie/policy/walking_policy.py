@@ -42,14 +42,13 @@ from pydrake.systems.framework import Context, LeafSystem
 
 from drake_cassie import names
 from drake_cassie.control.command_shaping import command_at_rest, slew_limit_step
-from drake_cassie.policy.checkpoint import CheckpointError, PolicyModel, load_policy, plant_pd_gains
+from drake_cassie.policy.checkpoint import (CheckpointError, PolicyModel, check_plant_time_step,
+                                           load_policy, plant_pd_gains)
 from drake_cassie.policy.networks import SingleSampleInference
 from drake_cassie.policy.observation import (HEADING_SPEED_INDEX, PAIR_SIZE,
                                              StateFeatureExtractor, flat_observation, gait_clock,
                                              initial_history, limit_heading, push_history,
                                              tracking_integral_step, wrap_angle)
-
-RATIO_TOLERANCE = 1e-9
 
 
 class WalkingPolicy(LeafSystem):
@@ -72,11 +71,7 @@ class WalkingPolicy(LeafSystem):
         self.policy_period = spec.policy_period
         time_step = plant.time_step()
         if time_step > 0:
-            ratio = spec.policy_period / time_step
-            if abs(ratio - round(ratio)) > RATIO_TOLERANCE * max(1.0, ratio):
-                raise CheckpointError(
-                    f"policy_period {spec.policy_period} s is not a whole number of plant "
-                    f"time steps ({time_step} s); ratio {ratio}")
+            check_plant_time_step(spec.policy_period, time_step)
         if check_plant_gains and spec.pd_gains is not None:
             received = plant_pd_gains(plant)
             for joint in names.MOTOR_JOINTS:

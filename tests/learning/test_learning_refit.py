@@ -103,7 +103,7 @@ def test_ship_for_another_plant_step_keeps_the_weights_and_records_the_training_
     assert shipped.spec.training["trained_plant_time_step"] == 0.0005
     for key, value in trained.network.state_dict().items():
         assert torch.equal(value, shipped.network.state_dict()[key]), key
-    with pytest.raises(ValueError, match="0.0007 s.*whole number of plant steps"):
+    with pytest.raises(ValueError, match=r"not a whole number of plant time steps \(0.0007 s\)"):
         ship(toy_run, "uneven", destination=tmp_path, plant_time_step=0.0007)
     assert not list(tmp_path.glob("uneven*"))
 
