@@ -314,6 +314,9 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
                     f"initial_policy {config.initial_policy} is a "
                     f"{model.spec.network.architecture}; the run trains a "
                     f"{config.network.architecture}")
+            # The run's checkpoints run on the run's plant, whatever step the start was
+            # trained on (ship's record keeps the starting run's config and progress).
+            model.spec.plant_time_step = config.cassie.time_step
         else:
             model = make_policy(new_policy_spec(plant, config), seed=config.seed)
         optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)

@@ -124,7 +124,8 @@ def for_plant_time_step(model: PolicyModel, time_step: float) -> PolicyModel:
 
 
 def _initial_policy_record(initial_policy: str | None) -> dict | None:
-    """Where a run's starting checkpoint came from: its refit record, if it was a refit."""
+    """Where a run's starting checkpoint came from: its refit record, if it was a refit;
+    the run's config and iterations, if it was a run's ``policy`` or one of its checkpoints."""
     if initial_policy is None:
         return None
     path = Path(initial_policy)
@@ -136,6 +137,13 @@ def _initial_policy_record(initial_policy: str | None) -> dict | None:
                 return {"checkpoint": initial_policy, "refit": entry,
                         "source_run_config": json.loads(
                             (path.parent.parent / "config.json").read_text())}
+    source = path.parent.parent if path.parent.name == "checkpoints" else path.parent
+    if path.name.removesuffix(".pt") == "policy" or path.parent.name == "checkpoints":
+        config, progress = source / "config.json", source / "progress.json"
+        if config.exists() and progress.exists():
+            return {"checkpoint": initial_policy,
+                    "source_run_config": json.loads(config.read_text()),
+                    "source_run_iterations": json.loads(progress.read_text())["iterations"]}
     return {"checkpoint": initial_policy}
 
 

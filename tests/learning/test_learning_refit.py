@@ -13,7 +13,7 @@ from drake_cassie.learning.dataset import Dataset
 from drake_cassie.learning.refit import LOG_EVERY, refit
 from drake_cassie.learning.ship import ship
 from drake_cassie.policy.checkpoint import load_policy
-
+from drake_cassie.robot.cassie_plant import CassieConfig
 
 
 @pytest.fixture(scope="module")
@@ -134,11 +134,13 @@ def test_training_observations_use_the_shaped_command_when_the_spec_asks(toy_run
 
 
 def test_a_run_can_start_from_an_earlier_runs_data_and_policy(toy_run, tmp_path):
-    """initial_dataset joins iteration 0's data; initial_policy is fine-tuned, its stats kept."""
+    """initial_dataset joins iteration 0's data; initial_policy is fine-tuned, its stats kept,
+    on the new run's plant step; the shipped record keeps the earlier run's iterations."""
     source = load_policy(toy_run / "policy")
     config = TrainingConfig(expert="standing", seed=9, dagger_iterations=0, expert_rollouts=1,
                             rollout_duration=1.0, command_hold=1.0, gradient_steps=20,
                             batch_size=32, num_workers=1,
+                            cassie=CassieConfig(time_step=2 * source.spec.plant_time_step),
                             initial_dataset=str(toy_run / "dataset.npz"),
                             initial_policy=str(toy_run / "policy"))
     records = run_training(config, tmp_path / "next", progress=False)
@@ -154,7 +156,12 @@ def test_a_run_can_start_from_an_earlier_runs_data_and_policy(toy_run, tmp_path)
                                                      tuned.network.state_dict().values()))
     ship(tmp_path / "next", "next", destination=tmp_path / "shipped")
     shipped = json.loads((tmp_path / "shipped" / "next_training.json").read_text())
-    assert shipped["initial_policy"] == {"checkpoint": str(toy_run / "policy")}
+    assert tuned.spec.plant_time_step == 2 * source.spec.plant_time_step
+    earlier_progress = json.loads((toy_run / "progress.json").read_text())
+    assert shipped["initial_policy"] == {
+        "checkpoint": str(toy_run / "policy"),
+        "source_run_config": json.loads((toy_run / "config.json").read_text()),
+        "source_run_iterations": earlier_progress["iterations"]}
     with pytest.raises(ValueError, match="initial_dataset .* does not exist"):
         run_training(dataclasses.replace(config, initial_dataset=str(tmp_path / "none.npz")),
                      tmp_path / "other", progress=False)
