@@ -124,27 +124,32 @@ def for_plant_time_step(model: PolicyModel, time_step: float) -> PolicyModel:
 
 
 def _initial_policy_record(initial_policy: str | None) -> dict | None:
-    """Where a run's starting checkpoint came from: its refit record, if it was a refit;
-    the run's config and iterations, if it was a run's ``policy`` or one of its checkpoints."""
+    """Where a run's starting checkpoint came from: its refit record and run config, if it
+    was a refit; the run's config and iterations, if it was a run's ``policy`` or one of
+    its checkpoints."""
     if initial_policy is None:
         return None
     path = Path(initial_policy)
-    refits = path.parent.parent / "refits.json"
-    if path.parent.name == "refits" and refits.exists():
-        checkpoint = f"refits/{path.name.removesuffix('.pt').removesuffix('.json')}"
-        for entry in json.loads(refits.read_text()):
-            if entry["checkpoint"] == checkpoint:
-                return {"checkpoint": initial_policy, "refit": entry,
-                        "source_run_config": json.loads(
-                            (path.parent.parent / "config.json").read_text())}
-    source = path.parent.parent if path.parent.name == "checkpoints" else path.parent
-    if path.name.removesuffix(".pt") == "policy" or path.parent.name == "checkpoints":
-        config, progress = source / "config.json", source / "progress.json"
-        if config.exists() and progress.exists():
-            return {"checkpoint": initial_policy,
-                    "source_run_config": json.loads(config.read_text()),
-                    "source_run_iterations": json.loads(progress.read_text())["iterations"]}
-    return {"checkpoint": initial_policy}
+    stem = path.name.removesuffix(".pt").removesuffix(".json")
+    record = {"checkpoint": initial_policy}
+    if path.parent.name in ("refits", "checkpoints"):
+        run = path.parent.parent
+    elif stem == "policy":
+        run = path.parent
+    else:
+        return record
+    config, progress, refits = (run / "config.json", run / "progress.json",
+                                run / "refits.json")
+    if path.parent.name == "refits":
+        entry = next((e for e in json.loads(refits.read_text()) if e["checkpoint"] ==
+                      f"refits/{stem}"), None) if refits.exists() else None
+        if entry is None:
+            return record
+        return {**record, "refit": entry, "source_run_config": json.loads(config.read_text())}
+    if config.exists() and progress.exists():
+        record.update(source_run_config=json.loads(config.read_text()),
+                      source_run_iterations=json.loads(progress.read_text())["iterations"])
+    return record
 
 
 def main(argv=None):
