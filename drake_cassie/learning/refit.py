@@ -43,7 +43,7 @@ from drake_cassie.learning.dagger import (RunPaths, _write_json, batch_loss, cos
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
 from drake_cassie.learning.mirror import training_data
 from drake_cassie.learning.ship import iteration_record
-from drake_cassie.policy.checkpoint import load_policy, make_policy, save_policy
+from drake_cassie.policy.checkpoint import checkpoint_stem, load_policy, make_policy, save_policy
 from drake_cassie.policy.networks import ARCHITECTURES
 from drake_cassie.policy.observation import StateFeatureExtractor
 from drake_cassie.robot.cassie_plant import AddCassie
@@ -203,7 +203,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     regularised = (f"_wd{weight_decay:g}" if weight_decay else "") + (
         f"_noise{input_noise:g}" if input_noise else "") + ("_mirror" if mirror else "")
     origin = ("_fresh" if not warm_start else
-              "" if from_policy is None else f"_from_{Path(from_policy).name}")
+              "" if from_policy is None else f"_from_{checkpoint_stem(from_policy).name}")
     name = (f"{architecture}{origin}_iteration_{iteration:03d}_steps_"
             f"{steps}_samples_{dataset.num_samples:07d}{regularised}")
     checkpoint = paths.root / "refits" / name

@@ -149,9 +149,14 @@ def make_policy(spec: PolicySpec, *, seed: int | None = None) -> PolicyModel:
     return PolicyModel(spec, network)
 
 
-def _paths(path: str | os.PathLike) -> tuple[Path, Path]:
+def checkpoint_stem(path: str | os.PathLike) -> Path:
+    """The checkpoint ``<stem>`` that ``<stem>``, ``<stem>.pt`` and ``<stem>.json`` name."""
     path = Path(path)
-    stem = path.with_suffix("") if path.suffix in (".pt", ".json") else path
+    return path.with_suffix("") if path.suffix in (".pt", ".json") else path
+
+
+def _paths(path: str | os.PathLike) -> tuple[Path, Path]:
+    stem = checkpoint_stem(path)
     return stem.with_name(stem.name + ".pt"), stem.with_name(stem.name + ".json")
 
 

@@ -1,6 +1,7 @@
 """Pooling runs' datasets (each rollout once) and refitting a given policy on the pool."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -60,6 +61,7 @@ def test_pool_keeps_each_rollout_once_and_tags_drivers(two_runs, tmp_path):
                    batch_size=32, held_out=0.0, progress=False)
     tuned = load_policy(tmp_path / "pooled" / fitted.checkpoint)
     assert fitted.warm_start and fitted.from_policy == str(dagger / "policy")
+    assert Path(fitted.checkpoint).name.startswith("mlp_from_policy_iteration_")
     assert fitted.train_samples == pooled.num_samples
     for name, mean in start.spec.normalization.mean.items():
         np.testing.assert_array_equal(tuned.spec.normalization.mean[name], mean)
@@ -69,6 +71,10 @@ def test_pool_keeps_each_rollout_once_and_tags_drivers(two_runs, tmp_path):
          destination=tmp_path / "policies")
     shipped = json.loads((tmp_path / "policies" / "pooled_training.json").read_text())
     assert shipped["pool"] == record and shipped["refit"]["from_policy"] == str(dagger / "policy")
+    # The same checkpoint named by its weights file gives the refit the same name.
+    again = refit(tmp_path / "pooled", from_policy=dagger / "policy.pt", steps=LOG_EVERY,
+                  batch_size=32, held_out=0.0, progress=False)
+    assert again.checkpoint == fitted.checkpoint
     with pytest.raises(ValueError, match="is a mlp; asked for cnn"):
         refit(tmp_path / "pooled", from_policy=dagger / "policy", architecture="cnn",
               steps=LOG_EVERY, progress=False)
