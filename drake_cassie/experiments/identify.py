@@ -187,8 +187,9 @@ def main(argv=None) -> int:
                         help="model JSON (default models/identified/<actor>.json)")
     parser.add_argument("--plots", type=Path, default=DIAGRAMS_DIR / "identification")
     args = parser.parse_args(argv)
+    from drake_cassie.policy.checkpoint import checkpoint_stem  # torch only when identifying
     tag = args.actor.split(":", 1)[0] if args.actor.startswith("expert") else \
-        Path(args.actor.split(":", 1)[-1]).stem
+        checkpoint_stem(args.actor.split(":", 1)[-1]).name
     results_dir = args.results / f"{tag}_{int(args.duration)}s_seed{args.seed}"
     runs = run_identification(args.actor, args.duration, args.seed, args.workers, results_dir)
     identified = [identify_channel(run, c, args.duration, args.seed, max_poles=args.max_poles)

@@ -30,8 +30,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from drake_cassie.paths import POLICIES_DIR
-from drake_cassie.policy.checkpoint import (PolicyModel, check_plant_time_step, load_policy,
-                                           save_policy)
+from drake_cassie.policy.checkpoint import (PolicyModel, check_plant_time_step, checkpoint_stem,
+                                           load_policy, save_policy)
 
 
 def iteration_record(run_dir: Path, iteration: int | None = None) -> dict:
@@ -130,7 +130,7 @@ def _initial_policy_record(initial_policy: str | None) -> dict | None:
     if initial_policy is None:
         return None
     path = Path(initial_policy)
-    stem = path.name.removesuffix(".pt").removesuffix(".json")
+    stem = checkpoint_stem(path).name
     record = {"checkpoint": initial_policy}
     if path.parent.name in ("refits", "checkpoints"):
         run = path.parent.parent
