@@ -6,10 +6,8 @@
 #
 #     bash benchmarks/train_default_mlp.sh [RUN_DIR] [SEED] [BUDGET_S]
 #
-# Session 20 ran exactly this with runs/s20_2ms_hold25, seed 23, 6000 s on 2 idle cores:
-# 43 iterations, 942.8 k states, 6404 s end to end. Ship the result with
-#     python -m drake_cassie.learning.ship --run-dir RUN_DIR --name mlp_walking \
-#         --plant-time-step 0.0005 --refit refits/<the second refit's name>
+# Session 20 ran these flags, watcher and refits with runs/s20_2ms_hold25, seed 23, 6000 s on 2 idle cores:
+# 43 iterations, 942.8 k states, 6404 s end to end. It ends by printing the ship command.
 # Rerunning with the same RUN_DIR resumes an interrupted DAgger run (not the timing).
 set -u
 RUN=${1:-runs/train_default_mlp}
@@ -50,8 +48,11 @@ echo "dagger_end elapsed_s $(( $(date +%s) - START ))" | tee -a "$LOG"
 python -m drake_cassie.learning.refit --run-dir "$RUN" --steps 15000 --batch-size 1024 \
     --learning-rate 3e-4 --threads 2 > "$RUN/refit1.log" 2>&1 || exit 1
 echo "refit1_end elapsed_s $(( $(date +%s) - START ))" | tee -a "$LOG"
-FIRST=$(ls "$RUN"/refits/mlp_iteration_*.pt | tail -1)
+# refits.json lists the run's refits, newest last, with their checkpoint names.
+last_refit() { python -c "import json; print(json.load(open('$RUN/refits.json'))[-1]['checkpoint'])"; }
+FIRST=$(last_refit)
 python -m drake_cassie.learning.refit --run-dir "$RUN" --steps 15000 --batch-size 1024 \
-    --learning-rate 1e-4 --threads 2 --from-policy "${FIRST%.pt}" > "$RUN/refit2.log" 2>&1 || exit 1
+    --learning-rate 1e-4 --threads 2 --from-policy "$RUN/$FIRST" > "$RUN/refit2.log" 2>&1 || exit 1
 echo "refit2_end elapsed_s $(( $(date +%s) - START ))" | tee -a "$LOG"
-ls "$RUN"/refits/mlp_from_*.pt
+echo "ship: python -m drake_cassie.learning.ship --run-dir $RUN --name mlp_walking" \
+     "--plant-time-step 0.0005 --refit $(last_refit)"
