@@ -54,6 +54,14 @@ SPRING_JOINTS = tuple(leg_name(s, j) for s in SIDES for j in LEG_SPRING_JOINTS)
 PASSIVE_JOINTS = tuple(leg_name(s, j) for s in SIDES for j in LEG_PASSIVE_JOINTS)
 FOOT_BODIES = tuple(leg_name(s, "foot") for s in SIDES)
 
+# Leg bodies whose collision capsules meet the other leg's (Agility's
+# collision-left/-right classes: shin, tarsus, foot). Their collision
+# geometries collide across the legs, never within one leg or with the
+# pelvis; a foot's capsule whose name carries LEG_CONTACT_SUFFIX is for the
+# other leg only (the foot meets the ground through its contact spheres).
+LEG_CONTACT_PARTS = ("shin", "tarsus", "foot")
+LEG_CONTACT_SUFFIX = "leg_contact"
+
 # Bodies allowed to touch the ground while walking; contact of any other
 # body with the ground is a fall.
 FOOT_CONTACT_BODIES = FOOT_BODIES

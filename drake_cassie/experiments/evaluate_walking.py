@@ -96,7 +96,7 @@ class EpisodeResult:
 
 
 def _episode(args) -> EpisodeResult:
-    actor, index, seed, duration, results_dir = args
+    actor, index, seed, duration, results_dir, leg_contact = args
     stem = Path(results_dir) / f"episode_{index:03d}"
     rng = np.random.default_rng([seed, index])
     times, commands = random_command_schedule(rng, duration)
@@ -104,7 +104,7 @@ def _episode(args) -> EpisodeResult:
         run = WalkingRun.load(stem)
         check_stored_commands(run, times, commands, stem)
     else:
-        run = run_walking(actor, times, commands)
+        run = run_walking(actor, times, commands, leg_contact=leg_contact)
         run.save(stem)
     return EpisodeResult(index, run.fell_at, run.fall_reason, *settled_windows(run, times),
                          run.real_time_factor)
@@ -121,8 +121,9 @@ def check_stored_commands(run: WalkingRun, times, commands, stem) -> None:
 
 
 def evaluate(actor: str, episodes: int, duration: float, seed: int, workers: int,
-             results_dir: Path) -> list[EpisodeResult]:
-    jobs = [(actor, i, seed, duration, str(results_dir)) for i in range(episodes)]
+             results_dir: Path, leg_contact: bool | None = None) -> list[EpisodeResult]:
+    """Run (or load) ``episodes`` seeded episodes; ``leg_contact`` overrides the plant's."""
+    jobs = [(actor, i, seed, duration, str(results_dir), leg_contact) for i in range(episodes)]
     results_dir.mkdir(parents=True, exist_ok=True)
     return parallel_map(_episode, jobs, workers)
 
@@ -240,10 +241,15 @@ def main(argv=None) -> int:
                         help="also push 0.2 s laterally at the pelvis while walking at "
                              "0.5 m/s with these forces (N), --push-trials times each")
     parser.add_argument("--push-trials", type=int, default=10)
+    parser.add_argument("--leg-contact", choices=("on", "off"), default=None,
+                        help="legs collide with each other (default: the actor's plant, "
+                             "CassieConfig.leg_contact)")
     args = parser.parse_args(argv)
-    results_dir = args.results / results_name(args.actor) / f"seed_{args.seed}"
+    leg_contact = None if args.leg_contact is None else args.leg_contact == "on"
+    plant_name = "" if leg_contact is None else f"__leg_contact_{args.leg_contact}"
+    results_dir = args.results / (results_name(args.actor) + plant_name) / f"seed_{args.seed}"
     results = evaluate(args.actor, args.episodes, args.duration, args.seed, args.workers,
-                       results_dir) if args.episodes > 0 else []
+                       results_dir, leg_contact) if args.episodes > 0 else []
     summary = summarize(results)
     if results:
         print_summary(args.actor, summary)

@@ -153,8 +153,13 @@ class WalkingSimulation:
 
 
 def build_walking_simulation(actor_spec: str, times, commands, *, push=None, meshcat=None,
-                             start: str | None = None) -> WalkingSimulation:
-    """The closed loop of :func:`run_walking`, initialised at its start and not yet advanced."""
+                             start: str | None = None,
+                             leg_contact: bool | None = None) -> WalkingSimulation:
+    """The closed loop of :func:`run_walking`, initialised at its start and not yet advanced.
+
+    ``leg_contact`` overrides the actor's plant config
+    (``CassieConfig.leg_contact``: the legs collide with each other).
+    """
     times = np.asarray(times, dtype=float)
     commands = np.asarray(commands, dtype=float)
     if commands.ndim != 2 or commands.shape[1] != 4 or len(times) != len(commands):
@@ -163,6 +168,8 @@ def build_walking_simulation(actor_spec: str, times, commands, *, push=None, mes
     if not np.all(np.isfinite(commands)):
         raise ValueError("commands contain non-finite values")
     make_actor, cassie_config = make_actor_factory(actor_spec)
+    if leg_contact is not None:
+        cassie_config.leg_contact = leg_contact
     builder = DiagramBuilder()
     actuated = AddActuatedCassie(builder, cassie_config, make_actor)
     schedule = PiecewisePolynomial.ZeroOrderHold(times, commands.T)
@@ -194,7 +201,8 @@ def build_walking_simulation(actor_spec: str, times, commands, *, push=None, mes
 
 
 def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
-                push=None, meshcat=None, start: str | None = None) -> WalkingRun:
+                push=None, meshcat=None, start: str | None = None,
+                leg_contact: bool | None = None) -> WalkingRun:
     """Simulate Cassie under ``actor_spec`` following a zero-order-hold command schedule.
 
     ``times`` (K,) are the instants (s) at which ``commands`` (K x 4) take
@@ -205,7 +213,7 @@ def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
     start their training rollouts; their default).
     """
     loop = build_walking_simulation(actor_spec, times, commands, push=push, meshcat=meshcat,
-                                    start=start)
+                                    start=start, leg_contact=leg_contact)
     simulator, monitor, schedule, visualizer = (loop.simulator, loop.monitor, loop.schedule,
                                                 loop.visualizer)
     cassie = loop.actuated.cassie

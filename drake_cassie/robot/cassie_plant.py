@@ -8,7 +8,10 @@ What the plant holds, beyond the URDF (``models/cassie/cassie.urdf``):
   (SAP discrete solver);
 * joint-level PD on the ten motors (``PdControllerGains`` on the
   actuators: implicit in SAP, saturated at the joint-side effort limit);
-* a ground half-space at z = 0 with Coulomb friction.
+* a ground half-space at z = 0 with Coulomb friction;
+* optional leg-leg contact (``CassieConfig.leg_contact``): the shin, tarsus
+  and foot capsules of one leg collide with the other leg's (nothing else
+  of the robot collides with itself).
 
 Ports of the returned handles::
 
@@ -79,6 +82,12 @@ class CassieConfig:
         (Drake's default is 1); 0 turns it off, which keeps the standing
         plant laterally stable at a 1 ms step (with 1 it diverged after
         ~5.7 s at 1 ms, while 0.5 ms was stable either way).
+      leg_contact: the shin, tarsus and foot capsules of one leg collide
+        with the other leg's (Agility's model does; the real legs do).
+        Off by default until the shipped walkers respect it: on this plant
+        the expert and the shipped policies strike their own legs and fall
+        (``benchmarks/benchmark_leg_contact.py``); off filters all of the
+        robot's self-collision out.
       pd_gains: PD gains per leg motor joint ("hip_roll", ..., "foot"), or
         per full joint name ("left_knee") to set one side only.
     """
@@ -89,6 +98,7 @@ class CassieConfig:
     heel_spring_stiffness: float = facts.HEEL_SPRING_STIFFNESS
     penetration_allowance: float = 0.001
     sap_near_rigid_threshold: float = 0.0
+    leg_contact: bool = False
     pd_gains: dict[str, JointPdGains] = dataclasses.field(default_factory=_default_pd_gains)
 
     def validate(self) -> None:
@@ -183,6 +193,41 @@ def add_loop_closures(plant: MultibodyPlant, instance) -> None:
             loop.length)
 
 
+def _filter_collisions(plant: MultibodyPlant, scene_graph: SceneGraph, instance,
+                       leg_contact: bool) -> None:
+    """The robot's own geometries collide only leg against leg.
+
+    Within a leg, against the pelvis and within the rest of the robot nothing
+    collides; with ``leg_contact`` the shin, tarsus and foot capsules of one
+    leg collide with the other leg's (as Agility's collision-left/-right
+    classes do). A foot's leg-contact capsule never touches the ground.
+    """
+    inspector = scene_graph.model_inspector()
+    robot = GeometrySet()
+    legs = {side: GeometrySet() for side in names.SIDES}
+    foot_capsules = GeometrySet()
+    for body_index in plant.GetBodyIndices(instance):
+        body = plant.get_body(body_index)
+        geometries = plant.GetCollisionGeometriesForBody(body)
+        robot.Add(geometries)
+        side, _, part = body.name().partition("_")
+        if part not in names.LEG_CONTACT_PARTS:
+            continue
+        for geometry in geometries:
+            name = inspector.GetName(geometry)
+            if part == "foot" and names.LEG_CONTACT_SUFFIX not in name:
+                continue  # a sole contact sphere: ground only
+            legs[side].Add(geometry)
+            if part == "foot":
+                foot_capsules.Add(geometry)
+    ground = GeometrySet(plant.GetCollisionGeometriesForBody(plant.world_body()))
+    declaration = (CollisionFilterDeclaration().ExcludeWithin(robot)
+                   .ExcludeBetween(foot_capsules, ground))
+    if leg_contact:
+        declaration.AllowBetween(*(legs[side] for side in names.SIDES))
+    scene_graph.collision_filter_manager().Apply(declaration)
+
+
 def home_positions(plant: MultibodyPlant, pelvis_height: float = facts.HOME_PELVIS_HEIGHT):
     """Plant positions of the home keyframe (pelvis level at the given height, m)."""
     context = plant.CreateDefaultContext()
@@ -215,12 +260,7 @@ def AddCassie(builder: DiagramBuilder, config: CassieConfig | None = None) -> Ca
         gains = config.gains_for(joint_name)
         actuator = plant.GetJointActuatorByName(names.motor_name(joint_name), instance)
         actuator.set_controller_gains(PdControllerGains(p=gains.kp, d=gains.kd))
-    # The robot does not collide with itself (leg-leg contact is not modelled).
-    robot_geometries = GeometrySet()
-    for body_index in plant.GetBodyIndices(instance):
-        robot_geometries.Add(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
-    scene_graph.collision_filter_manager().Apply(
-        CollisionFilterDeclaration().ExcludeWithin(robot_geometries))
+    _filter_collisions(plant, scene_graph, instance, config.leg_contact)
     plant.Finalize()
     plant.SetDefaultPositions(instance, home_positions(plant)[:])
     outputs = builder.AddNamedSystem("cassie_outputs", CassieOutputs(plant))

@@ -52,6 +52,8 @@ class FallMonitor:
                 continue
             for g in self._plant.GetCollisionGeometriesForBody(body):
                 self._body_of_geometry[g] = body.name()
+        self._ground = set(self._plant.GetCollisionGeometriesForBody(
+            self._plant.world_body()))
         self.fall_time: float | None = None
         self.reason: str | None = None
         self._next_check_time = 0.0
@@ -73,8 +75,8 @@ class FallMonitor:
         for i in range(contacts.num_point_pair_contacts()):
             info = contacts.point_pair_contact_info(i)
             pair = info.point_pair()
-            for g in (pair.id_A, pair.id_B):
-                if g in self._body_of_geometry:
+            for g, other in ((pair.id_A, pair.id_B), (pair.id_B, pair.id_A)):
+                if g in self._body_of_geometry and other in self._ground:
                     return f"{self._body_of_geometry[g]} touched the ground"
         return None
 

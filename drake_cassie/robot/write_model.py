@@ -142,8 +142,9 @@ def _segment_origin(a, b) -> tuple[str, float]:
 
 
 # Primitive shapes (visual, and collision where noted) per body, in the body
-# frame: capsules as (radius, start, end). Taken from the source's collision
-# capsules where it has them, else a thin link along the body.
+# frame: capsules as (radius, start, end). The shin, tarsus and foot carry
+# Agility's leg collision capsules (its classes collision-left/-right, which
+# collide only with the other leg); other bodies get a thin link along the body.
 _LEFT_SHAPES = {
     "hip_roll": [(0.045, (0, 0, 0), (0, 0, -0.07))],
     "hip_yaw": [(0.04, (0, 0, 0), (0, 0, -0.09))],
@@ -151,16 +152,28 @@ _LEFT_SHAPES = {
     "knee": [(0.03, (0, 0, 0), (0.06068, 0.04741, 0))],
     "knee_spring": [(0.012, (0, 0, 0), (0.16, 0.004, 0))],
     "shin": [(0.04, (-0.06, 0, 0), (0.17, -0.01, 0)),
-             (0.027, (0.17, -0.023, 0), (0.38, 0, 0))],
+             (0.027, (0.17, -0.023, 0), (0.38, 0, 0)),
+             (0.025, (-0.045, 0.045, 0), (0.43476, 0, 0))],
     "tarsus": [(0.028, (0.01, -0.03059, 0.00092), (0.23, -0.04, 0)),
+               (0.033, (0.04, -0.07, 0.00092), (0.208, -0.04, 0)),
                (0.02, (0.208, -0.04, 0), (0.43, -0.04, 0))],
     "heel_spring": [(0.01, (0, 0, 0), (0.11, 0.004, 0))],
     "foot_crank": [(0.012, (0, 0, 0), (0.055, 0, -0.00791))],
     "foot": [(facts.FOOT_SOLE_RADIUS, facts.FOOT_SOLE_HEEL, facts.FOOT_SOLE_TOE)],
 }
-# Bodies whose shapes also collide with the ground (touching it is a fall);
-# the feet collide through their contact spheres instead.
-_COLLIDING = {"hip_pitch", "shin", "tarsus"}
+# Bodies whose shapes are collision geometry too. The shin and tarsus
+# capsules touch the ground only in a fall and the other leg when the legs
+# meet; the foot's sole capsule is for the other leg only (the foot meets
+# the ground through its contact spheres), which AddCassie's collision
+# filters arrange by the geometry's name (names.LEG_CONTACT_SUFFIX).
+_COLLIDING = {"hip_pitch", "shin", "tarsus", "foot"}
+
+
+def collision_name(body_name: str, index: int) -> str:
+    """Name of a body's collision capsule; the foot's is a leg-contact-only capsule."""
+    if body_name.endswith("_foot"):
+        return f"{body_name}_{names.LEG_CONTACT_SUFFIX}_{index}"
+    return f"{body_name}_collision_{index}"
 
 
 def _shapes(body: facts.BodyFacts):
@@ -209,7 +222,8 @@ def _link_xml(body, point_masses) -> str:
         origin, length = _segment_origin(a, b)
         kinds = ["visual"] + (["collision"] if part in _COLLIDING else [])
         for kind in kinds:
-            lines += [f'    <{kind} name="{body.name}_{kind}_{i}">',
+            name = collision_name(body.name, i) if kind == "collision" else f"{body.name}_{kind}_{i}"
+            lines += [f'    <{kind} name="{name}">',
                       f"      {origin}",
                       f'      <geometry><capsule radius="{r:.6g}" length="{length:.9g}"/></geometry>']
             if kind == "visual":

@@ -172,6 +172,15 @@
       <origin xyz="0.275 -0.0115 0" rpy="-0.0545445025 1.57079633 0.0545445025"/>
       <geometry><capsule radius="0.027" length="0.211255769"/></geometry>
     </collision>
+    <visual name="left_shin_visual_2">
+      <origin xyz="0.19488 0.0225 0" rpy="0.0467616354 1.57079633 -0.0467616354"/>
+      <geometry><capsule radius="0.025" length="0.481865809"/></geometry>
+      <material name="left_shin_color"><color rgba="0.25 0.3 0.4 1"/></material>
+    </visual>
+    <collision name="left_shin_collision_2">
+      <origin xyz="0.19488 0.0225 0" rpy="0.0467616354 1.57079633 -0.0467616354"/>
+      <geometry><capsule radius="0.025" length="0.481865809"/></geometry>
+    </collision>
   </link>
   <joint name="left_shin" type="revolute">
     <parent link="left_knee"/>
@@ -197,11 +206,20 @@
       <geometry><capsule radius="0.028" length="0.220203076"/></geometry>
     </collision>
     <visual name="left_tarsus_visual_1">
+      <origin xyz="0.124 -0.055 0.00046" rpy="2.96488639 1.56532019 3.14159265"/>
+      <geometry><capsule radius="0.033" length="0.170660032"/></geometry>
+      <material name="left_tarsus_color"><color rgba="0.25 0.3 0.4 1"/></material>
+    </visual>
+    <collision name="left_tarsus_collision_1">
+      <origin xyz="0.124 -0.055 0.00046" rpy="2.96488639 1.56532019 3.14159265"/>
+      <geometry><capsule radius="0.033" length="0.170660032"/></geometry>
+    </collision>
+    <visual name="left_tarsus_visual_2">
       <origin xyz="0.319 -0.04 0" rpy="0 1.57079633 0"/>
       <geometry><capsule radius="0.02" length="0.222"/></geometry>
       <material name="left_tarsus_color"><color rgba="0.25 0.3 0.4 1"/></material>
     </visual>
-    <collision name="left_tarsus_collision_1">
+    <collision name="left_tarsus_collision_2">
       <origin xyz="0.319 -0.04 0" rpy="0 1.57079633 0"/>
       <geometry><capsule radius="0.02" length="0.222"/></geometry>
     </collision>
@@ -265,6 +283,10 @@
       <geometry><capsule radius="0.02" length="0.159999904"/></geometry>
       <material name="left_foot_color"><color rgba="0.25 0.3 0.4 1"/></material>
     </visual>
+    <collision name="left_foot_leg_contact_0">
+      <origin xyz="0.0084625 0.041199 0" rpy="-0.349066031 -1.57079633 -0.349066031"/>
+      <geometry><capsule radius="0.02" length="0.159999904"/></geometry>
+    </collision>
     <collision name="left_foot_contact_0">
       <origin xyz="0.069746 -0.010224 0.01" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
@@ -466,6 +488,15 @@
       <origin xyz="0.275 -0.0115 0" rpy="-0.0545445025 1.57079633 0.0545445025"/>
       <geometry><capsule radius="0.027" length="0.211255769"/></geometry>
     </collision>
+    <visual name="right_shin_visual_2">
+      <origin xyz="0.19488 0.0225 0" rpy="0.0467616354 1.57079633 -0.0467616354"/>
+      <geometry><capsule radius="0.025" length="0.481865809"/></geometry>
+      <material name="right_shin_color"><color rgba="0.25 0.3 0.4 1"/></material>
+    </visual>
+    <collision name="right_shin_collision_2">
+      <origin xyz="0.19488 0.0225 0" rpy="0.0467616354 1.57079633 -0.0467616354"/>
+      <geometry><capsule radius="0.025" length="0.481865809"/></geometry>
+    </collision>
   </link>
   <joint name="right_shin" type="revolute">
     <parent link="right_knee"/>
@@ -491,11 +522,20 @@
       <geometry><capsule radius="0.028" length="0.220203076"/></geometry>
     </collision>
     <visual name="right_tarsus_visual_1">
+      <origin xyz="0.124 -0.055 -0.00046" rpy="-0.176706261 1.56532019 -3.13638004e-15"/>
+      <geometry><capsule radius="0.033" length="0.170660032"/></geometry>
+      <material name="right_tarsus_color"><color rgba="0.25 0.3 0.4 1"/></material>
+    </visual>
+    <collision name="right_tarsus_collision_1">
+      <origin xyz="0.124 -0.055 -0.00046" rpy="-0.176706261 1.56532019 -3.13638004e-15"/>
+      <geometry><capsule radius="0.033" length="0.170660032"/></geometry>
+    </collision>
+    <visual name="right_tarsus_visual_2">
       <origin xyz="0.319 -0.04 0" rpy="0 1.57079633 0"/>
       <geometry><capsule radius="0.02" length="0.222"/></geometry>
       <material name="right_tarsus_color"><color rgba="0.25 0.3 0.4 1"/></material>
     </visual>
-    <collision name="right_tarsus_collision_1">
+    <collision name="right_tarsus_collision_2">
       <origin xyz="0.319 -0.04 0" rpy="0 1.57079633 0"/>
       <geometry><capsule radius="0.02" length="0.222"/></geometry>
     </collision>
@@ -559,6 +599,10 @@
       <geometry><capsule radius="0.02" length="0.159999904"/></geometry>
       <material name="right_foot_color"><color rgba="0.25 0.3 0.4 1"/></material>
     </visual>
+    <collision name="right_foot_leg_contact_0">
+      <origin xyz="0.0084625 0.041199 0" rpy="-0.349066031 -1.57079633 -0.349066031"/>
+      <geometry><capsule radius="0.02" length="0.159999904"/></geometry>
+    </collision>
     <collision name="right_foot_contact_0">
       <origin xyz="0.069746 -0.010224 0.01" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
