@@ -5,7 +5,7 @@
 directory keeps it as ``config.json`` and a resumed run checks it).
 """
 
-from __future__ import annotations
+
 
 import dataclasses
 import types
@@ -161,8 +161,8 @@ class TrainingConfig:
     gait_period: float = 0.8
     network: NetworkConfig = dataclasses.field(default_factory=NetworkConfig)
     cassie: CassieConfig = dataclasses.field(default_factory=CassieConfig)
-    initial_dataset: str | None = None
-    initial_policy: str | None = None
+    initial_dataset: typing.Optional[str] = None
+    initial_policy: typing.Optional[str] = None
     mirror_images: bool = False
     training_threads: int = 1
 

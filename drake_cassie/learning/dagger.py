@@ -281,8 +281,14 @@ def load_run_config(run_dir: Path) -> TrainingConfig:
 
 
 def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True,
-                 collector: RolloutCollector | None = None) -> list[IterationRecord]:
-    """Run (or resume) behaviour cloning + DAgger in ``run_dir``; returns all iteration records."""
+                 collector: RolloutCollector | None = None,
+                 wall_budget_s: float | None = None) -> list[IterationRecord]:
+    """Run (or resume) behaviour cloning + DAgger in ``run_dir``; returns all iteration records.
+
+    ``wall_budget_s`` (s of the iterations' own wall time, summed over every
+    session of a resumed run): no iteration starts that would, at 1.05 x the
+    last one's duration, end past it.
+    """
     config.validate()
     paths = RunPaths(Path(run_dir))
     paths.root.mkdir(parents=True, exist_ok=True)
@@ -336,6 +342,8 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
     finished = False
     try:
         for iteration in range(completed, config.iterations):
+            if wall_budget_s is not None and budget_spent(records, wall_budget_s):
+                break
             start = time.perf_counter()
             tasks = rollout_tasks(config, iteration, None if iteration == 0 else driver)
             bar = lambda it, total: tqdm(it, total=total, desc=f"iteration {iteration} rollouts",
@@ -382,6 +390,15 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
         if own_collector:
             collector.close() if finished else collector.terminate()
     return records
+
+
+def budget_spent(records: Sequence[IterationRecord], wall_budget_s: float) -> bool:
+    """Whether another iteration, as long as the last one x 1.05, would end past the budget."""
+    if not records:
+        return wall_budget_s <= 0
+    elapsed = sum(r.collection_wall_time + r.training_wall_time for r in records)
+    last = records[-1].collection_wall_time + records[-1].training_wall_time
+    return elapsed + 1.05 * last > wall_budget_s
 
 
 def _record(iteration: int, rollouts: list[RolloutData], dataset: Dataset, loss: float,

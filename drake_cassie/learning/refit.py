@@ -106,7 +106,7 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
           held_out: float = 0.05, seed: int = 0, fresh: bool = False,
           weight_decay: float = 0.0, input_noise: float = 0.0,
           from_policy: Path | None = None, mirror: bool = False,
-          threads: int = 1, progress: bool = True) -> RefitRecord:
+          threads: int = 1, progress: bool = True, name: str | None = None) -> RefitRecord:
     """Refit iteration ``iteration`` (default: the last completed) of the run in ``run_dir``.
 
     ``fresh`` (or another ``architecture``) fits a new network instead of
@@ -116,7 +116,9 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
     ``from_policy`` warm-starts from that checkpoint instead of the run's.
     ``mirror`` adds every rollout's left-right mirror image
     (:mod:`drake_cassie.learning.mirror`; a held-out rollout's image is held
-    out too); ``threads`` is torch's intra-op thread count.
+    out too); ``threads`` is torch's intra-op thread count. ``name`` is the
+    checkpoint's name under ``refits/`` (default: one spelling out the
+    settings, which the sidecar records either way).
     """
     if steps < LOG_EVERY or batch_size < 1 or not learning_rate > 0:
         raise ValueError(f"refit needs steps >= {LOG_EVERY}, batch_size >= 1 and a positive "
@@ -204,8 +206,8 @@ def refit(run_dir: Path, *, iteration: int | None = None, architecture: str | No
         f"_noise{input_noise:g}" if input_noise else "") + ("_mirror" if mirror else "")
     origin = ("_fresh" if not warm_start else
               "" if from_policy is None else f"_from_{checkpoint_stem(from_policy).name}")
-    name = (f"{architecture}{origin}_iteration_{iteration:03d}_steps_"
-            f"{steps}_samples_{dataset.num_samples:07d}{regularised}")
+    name = name or (f"{architecture}{origin}_iteration_{iteration:03d}_steps_"
+                    f"{steps}_samples_{dataset.num_samples:07d}{regularised}")
     checkpoint = paths.root / "refits" / name
     save_policy(model, checkpoint)
     record = RefitRecord(

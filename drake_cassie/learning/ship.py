@@ -23,7 +23,6 @@ The policy's ticks must stay whole multiples of the new step.
 
 import argparse
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +31,11 @@ from matplotlib.figure import Figure
 from drake_cassie.paths import POLICIES_DIR
 from drake_cassie.policy.checkpoint import (PolicyModel, check_plant_time_step, checkpoint_stem,
                                            load_policy, save_policy)
+
+
+# TrainingConfig fields that describe the command distribution of the rollouts.
+COMMAND_DISTRIBUTION_KEYS = ("command_box", "command_hold", "excitation_share",
+                             "excitation_channels", "excitation_chirp_share")
 
 
 def iteration_record(run_dir: Path, iteration: int | None = None) -> dict:
@@ -64,13 +68,15 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     iteration = chosen["iteration"]
     destination.mkdir(parents=True, exist_ok=True)
     stem = run_dir / (chosen["checkpoint"] if refit_record is None else refit)
-    if plant_time_step is None:
-        for suffix in (".pt", ".json"):
-            shutil.copyfile(stem.with_name(stem.name + suffix), destination / f"{name}{suffix}")
-    else:
-        save_policy(for_plant_time_step(load_policy(stem), plant_time_step), destination / name)
-    history = [r for r in records if r["iteration"] <= iteration]
     run_config = json.loads((run_dir / "config.json").read_text())
+    model = load_policy(stem)
+    if plant_time_step is not None:
+        model = for_plant_time_step(model, plant_time_step)
+    # The sidecar says which commands the policy saw in training.
+    model.spec.training = dict(model.spec.training or {}, command_distribution={
+        key: run_config.get(key) for key in COMMAND_DISTRIBUTION_KEYS})
+    save_policy(model, destination / name)
+    history = [r for r in records if r["iteration"] <= iteration]
     record = {"run_config": run_config,
               "shipped_iteration": iteration, "samples": chosen["total_samples"],
               "iterations": history, "refit": refit_record,

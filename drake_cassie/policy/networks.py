@@ -13,7 +13,7 @@ state dict; a checkpoint keeps them in its JSON sidecar), applied in
 :meth:`PolicyNetwork.forward_normalized`.
 """
 
-from __future__ import annotations
+
 
 import dataclasses
 

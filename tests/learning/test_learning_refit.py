@@ -84,10 +84,18 @@ def test_refit_and_ship_name_what_is_missing(toy_run, tmp_path):
 
 
 def test_ship_copies_a_refit_with_its_record(toy_run, tmp_path):
+    """Ship keeps the refit's weights, and its sidecar says which commands training drew."""
     record = refit(toy_run, steps=LOG_EVERY, batch_size=32, held_out=0.25, seed=3,
                    progress=False)
-    path = ship(toy_run, "toy", destination=tmp_path, refit=record.checkpoint)
-    assert path.read_bytes() == (toy_run / (record.checkpoint + ".pt")).read_bytes()
+    ship(toy_run, "toy", destination=tmp_path, refit=record.checkpoint)
+    shipped_model = load_policy(tmp_path / "toy")
+    source = load_policy(toy_run / record.checkpoint)
+    for name, tensor in source.network.state_dict().items():
+        torch.testing.assert_close(shipped_model.network.state_dict()[name], tensor, rtol=0, atol=0)
+    distribution = shipped_model.spec.training["command_distribution"]
+    run_config = json.loads((toy_run / "config.json").read_text())
+    assert distribution["command_box"] == run_config["command_box"]
+    assert distribution["excitation_share"] == run_config["excitation_share"]
     shipped = json.loads((tmp_path / "toy_training.json").read_text())
     assert shipped["refit"]["checkpoint"] == record.checkpoint
     assert shipped["shipped_iteration"] == 0 and (tmp_path / "toy_training.png").exists()
