@@ -32,6 +32,10 @@ from drake_cassie.robot import cassie_description as facts
 # roll as well as pitch. Radius = the sole capsule's radius.
 FOOT_HALF_WIDTH = 0.01  # m
 FOOT_FRICTION = 1.0
+# Leg collision capsules slide on each other: Agility's model gives every
+# geom condim 1 (frictionless contact; only its floor, which the file
+# lacks, would add friction).
+LEG_CAPSULE_FRICTION = 0.0
 
 
 @dataclasses.dataclass
@@ -226,6 +230,11 @@ def _link_xml(body, point_masses) -> str:
             lines += [f'    <{kind} name="{name}">',
                       f"      {origin}",
                       f'      <geometry><capsule radius="{r:.6g}" length="{length:.9g}"/></geometry>']
+            if kind == "collision" and part in names.LEG_CONTACT_PARTS:
+                lines += ["      <drake:proximity_properties>",
+                          f'        <drake:mu_dynamic value="{LEG_CAPSULE_FRICTION}"/>',
+                          f'        <drake:mu_static value="{LEG_CAPSULE_FRICTION}"/>',
+                          "      </drake:proximity_properties>"]
             if kind == "visual":
                 lines.append(f'      <material name="{body.name}_color"><color rgba="{color}"/></material>')
             lines.append(f"    </{kind}>")

@@ -162,6 +162,10 @@
     <collision name="left_shin_collision_0">
       <origin xyz="0.055 -0.005 0" rpy="0.0217254477 1.57079633 -0.0217254477"/>
       <geometry><capsule radius="0.04" length="0.230217289"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <visual name="left_shin_visual_1">
       <origin xyz="0.275 -0.0115 0" rpy="-0.0545445025 1.57079633 0.0545445025"/>
@@ -171,6 +175,10 @@
     <collision name="left_shin_collision_1">
       <origin xyz="0.275 -0.0115 0" rpy="-0.0545445025 1.57079633 0.0545445025"/>
       <geometry><capsule radius="0.027" length="0.211255769"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <visual name="left_shin_visual_2">
       <origin xyz="0.19488 0.0225 0" rpy="0.0467616354 1.57079633 -0.0467616354"/>
@@ -180,6 +188,10 @@
     <collision name="left_shin_collision_2">
       <origin xyz="0.19488 0.0225 0" rpy="0.0467616354 1.57079633 -0.0467616354"/>
       <geometry><capsule radius="0.025" length="0.481865809"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
   </link>
   <joint name="left_shin" type="revolute">
@@ -204,6 +216,10 @@
     <collision name="left_tarsus_collision_0">
       <origin xyz="0.12 -0.035295 0.00046" rpy="-3.09884636 1.56661453 -3.14159265"/>
       <geometry><capsule radius="0.028" length="0.220203076"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <visual name="left_tarsus_visual_1">
       <origin xyz="0.124 -0.055 0.00046" rpy="2.96488639 1.56532019 3.14159265"/>
@@ -213,6 +229,10 @@
     <collision name="left_tarsus_collision_1">
       <origin xyz="0.124 -0.055 0.00046" rpy="2.96488639 1.56532019 3.14159265"/>
       <geometry><capsule radius="0.033" length="0.170660032"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <visual name="left_tarsus_visual_2">
       <origin xyz="0.319 -0.04 0" rpy="0 1.57079633 0"/>
@@ -222,6 +242,10 @@
     <collision name="left_tarsus_collision_2">
       <origin xyz="0.319 -0.04 0" rpy="0 1.57079633 0"/>
       <geometry><capsule radius="0.02" length="0.222"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
   </link>
   <joint name="left_tarsus" type="revolute">
@@ -286,6 +310,10 @@
     <collision name="left_foot_leg_contact_0">
       <origin xyz="0.0084625 0.041199 0" rpy="-0.349066031 -1.57079633 -0.349066031"/>
       <geometry><capsule radius="0.02" length="0.159999904"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <collision name="left_foot_contact_0">
       <origin xyz="0.069746 -0.010224 0.01" rpy="0 0 0"/>
@@ -478,6 +506,10 @@
     <collision name="right_shin_collision_0">
       <origin xyz="0.055 -0.005 0" rpy="0.0217254477 1.57079633 -0.0217254477"/>
       <geometry><capsule radius="0.04" length="0.230217289"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <visual name="right_shin_visual_1">
       <origin xyz="0.275 -0.0115 0" rpy="-0.0545445025 1.57079633 0.0545445025"/>
@@ -487,6 +519,10 @@
     <collision name="right_shin_collision_1">
       <origin xyz="0.275 -0.0115 0" rpy="-0.0545445025 1.57079633 0.0545445025"/>
       <geometry><capsule radius="0.027" length="0.211255769"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <visual name="right_shin_visual_2">
       <origin xyz="0.19488 0.0225 0" rpy="0.0467616354 1.57079633 -0.0467616354"/>
@@ -496,6 +532,10 @@
     <collision name="right_shin_collision_2">
       <origin xyz="0.19488 0.0225 0" rpy="0.0467616354 1.57079633 -0.0467616354"/>
       <geometry><capsule radius="0.025" length="0.481865809"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
   </link>
   <joint name="right_shin" type="revolute">
@@ -520,6 +560,10 @@
     <collision name="right_tarsus_collision_0">
       <origin xyz="0.12 -0.035295 -0.00046" rpy="0.0427462982 1.56661453 -6.9388939e-17"/>
       <geometry><capsule radius="0.028" length="0.220203076"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <visual name="right_tarsus_visual_1">
       <origin xyz="0.124 -0.055 -0.00046" rpy="-0.176706261 1.56532019 -3.13638004e-15"/>
@@ -529,6 +573,10 @@
     <collision name="right_tarsus_collision_1">
       <origin xyz="0.124 -0.055 -0.00046" rpy="-0.176706261 1.56532019 -3.13638004e-15"/>
       <geometry><capsule radius="0.033" length="0.170660032"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <visual name="right_tarsus_visual_2">
       <origin xyz="0.319 -0.04 0" rpy="0 1.57079633 0"/>
@@ -538,6 +586,10 @@
     <collision name="right_tarsus_collision_2">
       <origin xyz="0.319 -0.04 0" rpy="0 1.57079633 0"/>
       <geometry><capsule radius="0.02" length="0.222"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
   </link>
   <joint name="right_tarsus" type="revolute">
@@ -602,6 +654,10 @@
     <collision name="right_foot_leg_contact_0">
       <origin xyz="0.0084625 0.041199 0" rpy="-0.349066031 -1.57079633 -0.349066031"/>
       <geometry><capsule radius="0.02" length="0.159999904"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="0.0"/>
+      </drake:proximity_properties>
     </collision>
     <collision name="right_foot_contact_0">
       <origin xyz="0.069746 -0.010224 0.01" rpy="0 0 0"/>
