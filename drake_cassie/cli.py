@@ -6,8 +6,10 @@ Verbs:
   evaluate-walking falls and tracking of a walking actor
   navigate         MPC-DCBF navigation on the identified surrogate
   identify         identify the closed loop of a walking actor (transfer functions)
-  train-policy     behaviour cloning + DAgger of a walking policy from an expert
+  train            run a training recipe (models/recipes/<policy>.yaml): DAgger, refits, ship
+  train-policy     one behaviour cloning + DAgger run from command-line flags
   export-diagrams  write diagrams/*.dot and *.svg
+  crosscheck       the same actor in MuJoCo (Agility's Cassie MJCF) and in Drake, side by side
 """
 
 from __future__ import annotations
@@ -23,8 +25,10 @@ VERBS = {
     "evaluate-walking": "drake_cassie.experiments.evaluate_walking",
     "navigate": "drake_cassie.experiments.navigate",
     "identify": "drake_cassie.experiments.identify",
+    "train": "drake_cassie.learning.recipe",
     "train-policy": "drake_cassie.learning.train",
     "export-diagrams": "drake_cassie.experiments.export_diagrams",
+    "crosscheck": "drake_cassie.experiments.crosscheck",
 }
 
 
@@ -50,6 +54,10 @@ def run_main_job() -> int:
 
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in VERBS:  # the verb parses its own options (and --help)
+        sys.argv[0] = f"drake-cassie {argv[0]}"
+        result = importlib.import_module(VERBS[argv[0]]).main(argv[1:])
+        return 0 if result is None else int(result)
     parser = argparse.ArgumentParser(prog="drake-cassie", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("verb", choices=["main", *VERBS])
