@@ -10,6 +10,8 @@ Verbs:
   train-policy     one behaviour cloning + DAgger run from command-line flags
   export-diagrams  write diagrams/*.dot and *.svg
   crosscheck       the same actor in MuJoCo (Agility's Cassie MJCF) and in Drake, side by side
+  replay           a Meshcat HTML replay of Cassie walking under an actor
+  manifest         rewrite or --check models/MANIFEST.json (sha256 of every shipped file)
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ VERBS = {
     "train-policy": "drake_cassie.learning.train",
     "export-diagrams": "drake_cassie.experiments.export_diagrams",
     "crosscheck": "drake_cassie.experiments.crosscheck",
+    "replay": "drake_cassie.experiments.replay",
+    "manifest": "drake_cassie.manifest",
 }
 
 

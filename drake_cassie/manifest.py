@@ -1,0 +1,117 @@
+"""``models/MANIFEST.json``: every shipped file under ``models/`` with its sha256.
+
+Each entry names the file (relative to ``models/``), its sha256, the
+command or recipe that made it, and its key figures (for identified
+models: fit % per channel, read from the file itself; for policies: the
+walking evaluation as last measured, copied from its run record). A test
+checks the manifest against the files.
+
+    python -m drake_cassie.manifest            # rewrite sha256s and model figures
+    python -m drake_cassie.manifest --check    # exit 1 if a file or checksum disagrees
+"""
+
+import argparse
+import hashlib
+import json
+import sys
+from fnmatch import fnmatch
+from pathlib import Path
+
+from drake_cassie.paths import MODELS_DIR
+
+MANIFEST_FILE = MODELS_DIR / "MANIFEST.json"
+
+# What made each shipped file, by glob relative to models/ (first match wins).
+MADE_BY = (
+    ("cassie/cassie.urdf", "python -m drake_cassie.robot.write_model"),
+    ("identified/paper_cnn_policy.json", "the paper's published transfer functions (Li et al., "
+                                         "RSS 2022, eqs. 1-4)"),
+    ("identified/*.json", "drake-cassie identify --actor <the walker it names>"),
+    ("policies/mlp_walking*", "DAgger from the walking expert on a 2 ms plant (excitation share "
+                              "0.5, seed 23) + two warm refits; its _training.json holds the run"),
+    ("policies/cnn_walking*", "CNN refit + DAgger from the walking expert; its _training.json "
+                              "holds the run"),
+    ("policies/mlp_walking_undertrained*", "iteration 1 of an early MLP DAgger run (a training "
+                                           "stage for cross-policy identification)"),
+    ("recipes/*.yaml", "hand-written training recipe (drake-cassie train <file>)"),
+    ("scenarios/*.yaml", "hand-written navigation scenario"),
+)
+
+
+def shipped_files(models_dir: Path = MODELS_DIR) -> list[Path]:
+    """Every file under ``models/`` except the manifest itself, sorted."""
+    return sorted(p for p in models_dir.rglob("*")
+                  if p.is_file() and p != models_dir / MANIFEST_FILE.name
+                  and "__pycache__" not in p.parts)
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def made_by(relative: str) -> str:
+    matches = [text for pattern, text in MADE_BY if fnmatch(relative, pattern)]
+    if relative.startswith("policies/mlp_walking_undertrained"):
+        matches = [t for p, t in MADE_BY if p == "policies/mlp_walking_undertrained*"]
+    if not matches:
+        raise ValueError(f"models/{relative} has no entry in manifest.MADE_BY; add one")
+    return matches[0]
+
+
+def model_figures(path: Path) -> dict | None:
+    """Fit % per channel and stability of an identified model file, else None."""
+    if path.parent.name != "identified" or path.suffix != ".json":
+        return None
+    data = json.loads(path.read_text())
+    return {c["output_name"]: {"fit_percent": round(c["fit_percent"], 2),
+                               "stable": c.get("summary", {}).get("is_stable"),
+                               "minimum_phase": c.get("summary", {}).get("is_minimum_phase")}
+            for c in data["channels"] if c.get("fit_percent") is not None} or None
+
+
+def build_manifest(models_dir: Path = MODELS_DIR, previous: dict | None = None) -> dict:
+    """The manifest for the files now in ``models_dir``, keeping figures recorded before."""
+    kept = {e["path"]: e for e in (previous or {}).get("files", [])}
+    files = []
+    for path in shipped_files(models_dir):
+        relative = path.relative_to(models_dir).as_posix()
+        entry = {"path": relative, "sha256": sha256(path), "made_by": made_by(relative)}
+        figures = model_figures(path) or kept.get(relative, {}).get("figures")
+        if figures:
+            entry["figures"] = figures
+        files.append(entry)
+    return {"format": "drake_cassie.models_manifest", "version": 1, "files": files}
+
+
+def check_manifest(manifest: dict, models_dir: Path = MODELS_DIR) -> list[str]:
+    """Disagreements between the manifest and the files (empty when they agree)."""
+    problems = []
+    listed = {e["path"]: e for e in manifest["files"]}
+    present = {p.relative_to(models_dir).as_posix(): p for p in shipped_files(models_dir)}
+    problems += [f"models/{p} is not in the manifest" for p in sorted(set(present) - set(listed))]
+    problems += [f"models/{p} is listed but missing" for p in sorted(set(listed) - set(present))]
+    for relative in sorted(set(listed) & set(present)):
+        if listed[relative]["sha256"] != sha256(present[relative]):
+            problems.append(f"models/{relative}: sha256 differs from the manifest's")
+    return problems
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="drake-cassie manifest", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--check", action="store_true", help="only check, write nothing")
+    args = parser.parse_args(argv)
+    previous = json.loads(MANIFEST_FILE.read_text()) if MANIFEST_FILE.exists() else None
+    if args.check:
+        problems = check_manifest(previous or {"files": []})
+        for problem in problems:
+            print(problem, file=sys.stderr)
+        return 1 if problems else 0
+    manifest = build_manifest(previous=previous)
+    MANIFEST_FILE.write_text(json.dumps(manifest, indent=1) + "\n")
+    print(f"wrote {MANIFEST_FILE} ({len(manifest['files'])} files)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
