@@ -12,6 +12,7 @@ Verbs:
   crosscheck       the same actor in MuJoCo (Agility's Cassie MJCF) and in Drake, side by side
   replay           a Meshcat HTML replay of Cassie walking under an actor
   manifest         rewrite or --check models/MANIFEST.json (sha256 of every shipped file)
+  identified-summary  diagrams/identification/summary.md from models/identified/*.json
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ VERBS = {
     "crosscheck": "drake_cassie.experiments.crosscheck",
     "replay": "drake_cassie.experiments.replay",
     "manifest": "drake_cassie.manifest",
+    "identified-summary": "drake_cassie.experiments.identified_summary",
 }
 
 
