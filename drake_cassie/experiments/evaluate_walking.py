@@ -30,7 +30,7 @@ import numpy as np
 from drake_cassie import names
 from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
 
-COMMAND_BOX = np.array([[-0.5, 1.0], [-0.3, 0.3], [0.80, 1.00], [-0.6, 0.6]])
+COMMAND_BOX = np.array(names.WALKING_COMMAND_BOX)
 HOLD_RANGE = (2.0, 5.0)  # s
 RMSE_TARGETS = np.array([0.10, 0.08, 0.02, 0.10])
 
@@ -245,6 +245,16 @@ def main(argv=None) -> int:
                         help="legs collide with each other (default: the actor's plant, "
                              "CassieConfig.leg_contact)")
     args = parser.parse_args(argv)
+    if args.episodes < 0 or (args.episodes == 0 and not args.push_forces):
+        parser.error(f"--episodes must be >= 1 (0 only with --push-forces); got {args.episodes}")
+    if not (np.isfinite(args.duration) and args.duration > 0):
+        parser.error(f"--duration must be a positive number of seconds; got {args.duration}")
+    if args.workers < 1 or args.push_trials < 1:
+        parser.error(f"--workers and --push-trials must be >= 1; got {args.workers}, "
+                     f"{args.push_trials}")
+    bad_forces = [f for f in args.push_forces if not (np.isfinite(f) and f >= 0)]
+    if bad_forces:
+        parser.error(f"--push-forces must be finite and >= 0 N; got {bad_forces}")
     leg_contact = None if args.leg_contact is None else args.leg_contact == "on"
     plant_name = "" if leg_contact is None else f"__leg_contact_{args.leg_contact}"
     results_dir = args.results / (results_name(args.actor) + plant_name) / f"seed_{args.seed}"

@@ -26,7 +26,7 @@ from pydrake.systems.analysis import Simulator
 from drake_cassie.diagrams import MakeStandingDiagram, StandingDiagramConfig
 from drake_cassie.robot.cassie_plant import CassieConfig
 from drake_cassie.robot.fall_detection import FallDetected, FallMonitor, pelvis_tilt
-from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
+from drake_cassie.robot.fixed_point import PELVIS_HEIGHT_RANGE, SolveStandingFixedPoint
 
 HEIGHT_TOLERANCE = 0.01  # m
 TILT_TOLERANCE_DEG = 2.0
@@ -127,6 +127,14 @@ def main(argv=None) -> int:
     parser.add_argument("--html", type=Path, default=None,
                         help="write a standalone Meshcat replay of the first run here")
     args = parser.parse_args(argv)
+    lo, hi = PELVIS_HEIGHT_RANGE
+    bad = [h for h in args.heights if not lo <= h <= hi]
+    if bad:
+        parser.error(f"--heights must lie in the standing range [{lo}, {hi}] m; got {bad}")
+    if not (np.isfinite(args.duration) and args.duration > 0):
+        parser.error(f"--duration must be a positive number of seconds; got {args.duration}")
+    if not (np.isfinite(args.time_step) and args.time_step > 0):
+        parser.error(f"--time-step must be a positive number of seconds; got {args.time_step}")
     records = []
     for i, height in enumerate(args.heights):
         meshcat = None

@@ -1,0 +1,33 @@
+"""Each verb refuses bad arguments with one line naming the value and the rule."""
+
+import pytest
+
+from drake_cassie import cli
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["stand", "--heights", "5.0"], "--heights must lie in the standing range"),
+    (["stand", "--duration", "-1"], "--duration must be a positive"),
+    (["evaluate-walking", "--episodes", "-1"], "--episodes must be >= 1"),
+    (["evaluate-walking", "--duration", "nan"], "--duration must be a positive"),
+    (["evaluate-walking", "--push-forces", "-5", "--episodes", "0"], "--push-forces must be"),
+    (["train", "no_such_recipe.yaml"], "does not exist"),
+    (["crosscheck", "--mjcf", "no_such_file.xml"], "no_such_file.xml"),
+], ids=lambda value: "_".join(value) if isinstance(value, list) else None)
+def test_bad_arguments_get_one_line(argv, message, capsys):
+    """The verb exits non-zero and its error line names the value."""
+    try:
+        status = cli.main(argv)
+    except SystemExit as stop:  # argparse's parser.error
+        status = stop.code
+    assert status not in (0, None)
+    error = capsys.readouterr().err.strip().splitlines()
+    assert error and message in error[-1]
+    assert "Traceback" not in "\n".join(error)
+
+
+def test_verb_help_is_the_verbs_own(capsys):
+    """drake-cassie <verb> --help prints that verb's options, not the verb list."""
+    with pytest.raises(SystemExit):
+        cli.main(["evaluate-walking", "--help"])
+    assert "--episodes" in capsys.readouterr().out
