@@ -145,8 +145,9 @@ def table_lines(summaries: dict) -> list[str]:
         rows.append((label, [function(summaries[s]) for s in columns]))
 
     row("falls", lambda s: f"{len(s['falls'])} / {s['sequences']}")
-    row("time to fall (s)", lambda s: ", ".join(
-        f"#{f['sequence']} {f['fell_at']:.2f}" for f in s["falls"]) or "-")
+    row("time to fall (s), min / median / max", lambda s: " / ".join(
+        f"{t:.2f}" for t in np.percentile([f["fell_at"] for f in s["falls"]], [0, 50, 100]))
+        if s["falls"] else "-")
     for channel, unit in zip(names.OUTPUT_CHANNELS, names.OUTPUT_UNITS):
         row(f"RMSE {channel} ({unit})", lambda s, c=channel: f"{s['rmse'][c]:.4f}")
     row("settled 1 s windows", lambda s: f"{s['windows']}")
@@ -160,6 +161,10 @@ def table_lines(summaries: dict) -> list[str]:
         f"{1e3 * s['rod_stretch_max'].get('plantar_rod', float('nan')):.2f}"
         if s["rod_stretch_max"] else "- (rigid constraints)"))
     row("real-time factor, mean", lambda s: f"{s['real_time_factor']:.2f}")
+    if len(columns) == 2:
+        rows.append(("RMSE ratio MuJoCo / Drake", [" / ".join(
+            f"{summaries['mujoco']['rmse'][c] / summaries['drake']['rmse'][c]:.2f}"
+            for c in names.OUTPUT_CHANNELS), "(target <= 1.5 each)"]))
     label_width = max(len(label) for label, _ in rows) + 2
     return [f"{label:<{label_width}}" + "".join(f"{value:<{width}}" for value in values).rstrip()
             for label, values in rows]
