@@ -373,7 +373,8 @@ class SequenceJob:
     def settings(self) -> dict:
         """What a stored record must match to be reused."""
         times, commands = command_sequence(self.seed, self.index, self.duration)
-        return {"actor": self.actor, "mjcf_sha256": file_sha256(self.mjcf), "seed": self.seed,
+        return {"actor": self.actor, "actor_sha256": actor_sha256(self.actor),
+                "mjcf_sha256": file_sha256(self.mjcf), "seed": self.seed,
                 "index": self.index, "duration": self.duration,
                 "command_hold": COMMAND_HOLD, "leg_contact": self.leg_contact,
                 "times": times.tolist(), "commands": commands.tolist()}
@@ -381,6 +382,16 @@ class SequenceJob:
 
 def file_sha256(path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def actor_sha256(actor: str) -> str | None:
+    """sha256 of a policy actor's weights file (a record of another checkpoint is not reused)."""
+    kind, _, argument = actor.partition(":")
+    if kind != "policy":
+        return None
+    path = Path(argument)
+    path = path if path.suffix == ".pt" else path.with_name(path.name + ".pt")
+    return file_sha256(path) if path.is_file() else None
 
 
 def _atomic_write_json(path: Path, data: dict) -> None:
