@@ -72,3 +72,10 @@ OUTPUT_CHANNELS = ("vx", "vy", "z", "yaw_rate")
 OUTPUT_UNITS = ("m/s", "m/s", "m", "rad/s")
 
 MODEL_INSTANCE = "cassie"
+
+# The walking command box [[low, high]] per COMMAND_CHANNELS entry (m/s,
+# m/s, m, rad/s): where the walking expert is tuned and a learned walking
+# policy is trained unless its checkpoint sidecar records its own box
+# (training.command_distribution.command_box). Walkers clip commands to
+# their box and planners plan inside it.
+WALKING_COMMAND_BOX = ((-0.5, 1.0), (-0.3, 0.3), (0.80, 1.00), (-0.6, 0.6))

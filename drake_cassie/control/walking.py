@@ -78,7 +78,7 @@ from drake_cassie.robot.fixed_point import SolveStandingFixedPoint, sole_center
 GRAVITY = 9.81  # m/s^2
 
 # Command range the controller is built for: (low, high) per channel.
-COMMAND_BOX = np.array([[-0.5, 1.0], [-0.3, 0.3], [0.80, 1.00], [-0.6, 0.6]])
+COMMAND_BOX = np.array(names.WALKING_COMMAND_BOX)
 
 _log = logging.getLogger(__name__)
 

@@ -7,10 +7,12 @@ command and the measured outputs at ``log_period``, stops at a fall
 (``FallMonitor``) and returns a :class:`WalkingRun` that keeps what was
 simulated before the fall.
 
-Actor specs (strings, so runs can go to worker processes):
+Actor specs (strings, so runs can go to worker processes) are the Cassie
+walker specs of :mod:`drake_cassie.walkers` (the one parser):
   ``expert``             the model-based WalkingController, default config;
   ``expert:{json}``      with WalkingControllerConfig overrides, e.g.
-                         ``expert:{"sagittal_feedback_scale": 0.6}``.
+                         ``expert:{"sagittal_feedback_scale": 0.6}``;
+  ``policy:<checkpoint>`` a learned WalkingPolicy.
 """
 
 from __future__ import annotations
@@ -29,11 +31,10 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_cassie import names
+from drake_cassie import names, walkers
 from drake_cassie.diagrams import AddActuatedCassie
 from drake_cassie.robot.cassie_plant import CassieConfig
 from drake_cassie.robot.fall_detection import FallDetected, FallMonitor
-from drake_cassie.robot.fixed_point import SolveStandingFixedPoint
 
 
 @dataclasses.dataclass
@@ -96,28 +97,13 @@ def parallel_map(function, jobs, workers: int) -> list:
 
 
 def make_actor_factory(spec: str) -> tuple[Callable, CassieConfig]:
-    """Actor factory ``make_actor(plant)`` and the plant config it acts through."""
-    kind, _, arguments = spec.partition(":")
-    if kind == "expert":
-        from drake_cassie.control.walking import (WalkingController, WalkingControllerConfig,
-                                                  walking_cassie_config)
-        overrides = json.loads(arguments) if arguments else {}
-        config = WalkingControllerConfig(**overrides)
-        return (lambda plant: WalkingController(plant, config)), walking_cassie_config()
-    if kind == "policy":
-        from drake_cassie.policy.checkpoint import load_policy
-        from drake_cassie.policy.walking_policy import policy_actor
-        from drake_cassie.robot.cassie_plant import JointPdGains
-        model = load_policy(arguments)
-        spec = model.spec
-        # The plant the policy runs with (its sidecar): time step and PD gains.
-        gains = {joint: JointPdGains(*kp_kd) for joint, kp_kd in (spec.pd_gains or {}).items()}
-        config = CassieConfig(pd_gains=gains) if gains else CassieConfig()
-        if spec.plant_time_step:
-            config.time_step = spec.plant_time_step
-        return policy_actor(model), config
-    raise ValueError(f"Unknown actor spec '{spec}'. Valid kinds are: ['expert', "
-                     f"'expert:{{json overrides}}', 'policy:<checkpoint>']")
+    """Actor factory ``make_actor(plant)`` and the plant config it acts through.
+
+    ``spec`` is a Cassie walker spec of :mod:`drake_cassie.walkers`
+    (``expert``, ``expert:{json}``, ``policy:<checkpoint>``); the one parser
+    is :func:`drake_cassie.walkers.parse_walker_spec`.
+    """
+    return walkers.make_actor_factory(spec)
 
 
 class PelvisPush(LeafSystem):
@@ -188,12 +174,13 @@ def build_walking_simulation(actor_spec: str, times, commands, *, push=None, mes
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyContextFromRoot(root)
-    start = start or ("home" if actor_spec.startswith("policy") else "fixed_point")
+    start = start or walkers.default_start(actor_spec)
     if start == "fixed_point":
-        plant.SetPositions(plant_context, SolveStandingFixedPoint(
-            plant, float(np.clip(commands[0, 2], 0.8, 1.0))).positions)
+        plant.SetPositions(plant_context,
+                           walkers.standing_positions(plant, start, commands[0, 2]))
     elif start != "home":
-        raise ValueError(f"Unknown start '{start}'. Valid starts are: ['fixed_point', 'home']")
+        raise ValueError(f"Unknown start '{start}'. Valid starts are: "
+                         f"{list(walkers.VALID_STARTS)}")
     monitor = FallMonitor(diagram, actuated.cassie)
     simulator.set_monitor(monitor)
     simulator.Initialize()

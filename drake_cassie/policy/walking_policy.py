@@ -13,7 +13,9 @@ network, holds the new targets in discrete state and pushes the (state,
 action) pair into its history, also discrete state; an initialisation
 event resets a tick counter, and the first tick pads the history with its
 state and the nominal posture and starts the reference heading at its yaw
-(all discrete state). A policy trained on the shaped command
+(all discrete state). Commands outside the policy's training box
+(:func:`policy_command_box`) are clipped to it, with a warning logged once
+per channel, as the walking expert does. A policy trained on the shaped command
 (``ObservationConfig.command_slew_limits``) keeps the slew-rate limited
 command in discrete state too, from rest at the first tick's pelvis height,
 and observes it (and integrates its yaw rate) in place of the raw one; one
@@ -32,6 +34,7 @@ system).
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 
@@ -49,6 +52,30 @@ from drake_cassie.policy.observation import (HEADING_SPEED_INDEX, PAIR_SIZE,
                                              StateFeatureExtractor, flat_observation, gait_clock,
                                              initial_history, limit_heading, push_history,
                                              tracking_integral_step, wrap_angle)
+
+_log = logging.getLogger(__name__)
+
+
+def policy_command_box(spec) -> np.ndarray:
+    """(4, 2) [low, high] per command channel the policy was trained on (m/s, m/s, m, rad/s).
+
+    The box its sidecar records (``training.command_distribution.command_box``:
+    ``{"low": [4], "high": [4]}`` or four [low, high] pairs), else
+    ``names.WALKING_COMMAND_BOX``.
+    """
+    recorded = ((spec.training or {}).get("command_distribution") or {}).get("command_box")
+    if recorded is None:
+        return np.array(names.WALKING_COMMAND_BOX, dtype=float)
+    if isinstance(recorded, dict):
+        box = np.column_stack([np.asarray(recorded.get("low"), dtype=float),
+                               np.asarray(recorded.get("high"), dtype=float)])
+    else:
+        box = np.asarray(recorded, dtype=float)
+    if box.shape != (4, 2) or not np.all(np.isfinite(box)) or np.any(box[:, 0] > box[:, 1]):
+        raise CheckpointError(f"training.command_distribution.command_box should be 4 "
+                              f"[low, high] pairs {list(names.COMMAND_CHANNELS)}; "
+                              f"received {recorded}")
+    return box
 
 
 class WalkingPolicy(LeafSystem):
@@ -83,6 +110,8 @@ class WalkingPolicy(LeafSystem):
         self._inference = SingleSampleInference(self._network)
         self._features = StateFeatureExtractor(plant)
         self._nominal = np.asarray(spec.nominal_motor_positions, dtype=float)
+        self.command_box = policy_command_box(spec)
+        self._warned_channels: set[int] = set()
         self._gait_period = spec.observation.gait_period
         self._history_length = spec.observation.history_length
         self._encoder_length = spec.observation.encoder_history_length
@@ -143,10 +172,23 @@ class WalkingPolicy(LeafSystem):
                 hist = torch.from_numpy(encoder_history.astype(np.float32))
             return self._inference(obs, hist).numpy().astype(float)
 
+    def clip_command(self, command) -> np.ndarray:
+        """The command clipped to the training box; warns once per clipped channel."""
+        command = np.asarray(command, dtype=float)
+        clipped = np.clip(command, self.command_box[:, 0], self.command_box[:, 1])
+        for i in np.flatnonzero(clipped != command):
+            if i not in self._warned_channels:
+                self._warned_channels.add(int(i))
+                _log.warning("WalkingPolicy: command %s = %.3f outside the training box "
+                             "[%.2f, %.2f]: clipped", names.COMMAND_CHANNELS[i], command[i],
+                             *self.command_box[i])
+        return clipped
+
     def _update(self, context, discrete_state):
         command = self._command_port.Eval(context)
         if not math.isfinite(command.sum()):  # any NaN or inf makes the sum non-finite
             raise ValueError(f"WalkingPolicy: command is not finite: {command}")
+        command = self.clip_command(command)
         x = self._state_port.Eval(context)
         state = self._features(x)
         yaw = self._features.yaw(x)

@@ -58,8 +58,8 @@ def test_a_stored_episode_is_reused_only_for_the_schedule_that_drove_it(tmp_path
     logged = commands[segment]
     WalkingRun("stored", time, logged, logged.copy(), np.zeros((600, 3)), 6.0, None, None,
                1.0).save(tmp_path / "episode_000")
-    result = _episode(("no-such-actor", 0, 0, 6.0, str(tmp_path)))
+    result = _episode(("no-such-actor", 0, 0, 6.0, str(tmp_path), None))
     assert result.fell_at is None and len(result.errors) > 0
     np.testing.assert_allclose(result.errors, 0.0, atol=1e-12)
     with pytest.raises(ValueError, match="driven by other commands"):
-        _episode(("no-such-actor", 0, 1, 6.0, str(tmp_path)))
+        _episode(("no-such-actor", 0, 1, 6.0, str(tmp_path), None))

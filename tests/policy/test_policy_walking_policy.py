@@ -148,3 +148,35 @@ def test_policy_with_slew_limits_observes_the_shaped_command(plant):
     raw_walker, raw_simulator, _ = _simulate(_model(plant), 0.06)
     assert raw_walker.actor.observed_command(
         raw_walker.actor.GetMyContextFromRoot(raw_simulator.get_context())) is None
+
+
+def test_commands_outside_the_training_box_are_clipped_with_one_warning_per_channel(
+        plant, caplog):
+    """vx 2.0 m/s and z 0.65 m are clipped to the walking box, each warned about once."""
+    import logging
+    from drake_cassie import names
+    policy = WalkingPolicy(plant, _model(plant))
+    box = np.array(names.WALKING_COMMAND_BOX)
+    np.testing.assert_array_equal(policy.command_box, box)
+    with caplog.at_level(logging.WARNING, logger="drake_cassie.policy.walking_policy"):
+        for _ in range(3):
+            clipped = policy.clip_command([2.0, 0.0, 0.65, 0.1])
+    np.testing.assert_allclose(clipped, [box[0, 1], 0.0, box[2, 0], 0.1])
+    warnings = [r.getMessage() for r in caplog.records]
+    assert len(warnings) == 2, warnings
+    assert "vx_desired = 2.000 outside the training box [-0.50, 1.00]" in warnings[0]
+    assert "z_desired" in warnings[1]
+    np.testing.assert_array_equal(policy.clip_command(COMMAND), COMMAND)  # inside: untouched
+
+
+def test_the_sidecar_training_box_is_the_policy_box(plant):
+    """A checkpoint whose sidecar records training.command_distribution.command_box uses it."""
+    model = _model(plant)
+    model.spec.training = {"command_distribution": {"command_box": {
+        "low": [-0.2, -0.1, 0.85, -0.3], "high": [0.8, 0.1, 1.0, 0.3], "edge_share": 0.1}}}
+    policy = WalkingPolicy(plant, model)
+    np.testing.assert_allclose(policy.command_box[:, 0], [-0.2, -0.1, 0.85, -0.3])
+    np.testing.assert_allclose(policy.clip_command([1.0, 0.0, 0.9, 0.0]), [0.8, 0.0, 0.9, 0.0])
+    model.spec.training = {"command_distribution": {"command_box": {"low": [0.0], "high": [1]}}}
+    with pytest.raises(CheckpointError, match="command_box should be 4"):
+        WalkingPolicy(plant, model)
