@@ -4,7 +4,8 @@ Verbs:
   main             diagrams + identification of the default walker (see README)
   stand            Cassie stands (drake_cassie.experiments.stand)
   evaluate-walking falls and tracking of a walking actor
-  navigate         MPC-DCBF navigation on the identified surrogate
+  navigate         MPC-DCBF navigation: the identified surrogate or Cassie in the loop (--walker)
+  navigation-margin  the DCBF margin measured from a walker's navigation drift
   identify         identify the closed loop of a walking actor (transfer functions)
   train            run a training recipe (models/recipes/<policy>.yaml): DAgger, refits, ship
   train-policy     one behaviour cloning + DAgger run from command-line flags
@@ -27,6 +28,7 @@ VERBS = {
     "stand": "drake_cassie.experiments.stand",
     "evaluate-walking": "drake_cassie.experiments.evaluate_walking",
     "navigate": "drake_cassie.experiments.navigate",
+    "navigation-margin": "drake_cassie.experiments.navigation_margin",
     "identify": "drake_cassie.experiments.identify",
     "train": "drake_cassie.learning.recipe",
     "train-policy": "drake_cassie.learning.train",

@@ -75,8 +75,23 @@ def diagram_builders():
                                      load_paper_cnn_model(), NavigationConfig(log_signals=False),
                                      generator=np.random.default_rng(0))
 
+    from drake_cassie import walkers
+    from drake_cassie.paths import IDENTIFIED_MODELS_DIR, POLICIES_DIR
+    policy = walkers.parse_walker_spec(f"policy:{POLICIES_DIR / 'mlp_walking'}")
+
+    def navigation_cassie():
+        config = NavigationConfig(log_signals=False, measurement_noise_std=None)
+        return MakeNavigationDiagram(
+            load_scenario(PAPER_ARCH_SCENARIO_FILE),
+            walkers.load_walker_model(IDENTIFIED_MODELS_DIR / "mlp_walking.json"), config,
+            walker_factory=walkers.MakeWalkerFactory(policy))
+
     return {
         "cassie_standing": (lambda: MakeStandingDiagram().diagram, 1),
+        "cassie_walking_policy": (lambda: walkers.MakeWalker(policy), 1),
+        "closed_loop_beside_surrogate": (lambda: walkers.MakeSideBySideDiagram(policy), 1),
+        "navigation_cassie": (navigation_cassie, 1),
+        "navigation_cassie_detailed": (navigation_cassie, 2),
         "cassie_walking_expert": (lambda: MakeCassieWalker(
             walking_cassie_config(), WalkingController, name="cassie_walking_expert",
             actor_name="walking_controller").diagram, 1),

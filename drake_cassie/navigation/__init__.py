@@ -8,8 +8,11 @@ Modules, lower first:
   mpc_dcbf              MPC-DCBF MathematicalProgram (convex QP per step or NLP)
   local_planner_system  LocalPlannerSystem: periodic MPC, fallbacks, records
   diagram               MakeNavigationDiagram(scenario, model, config, walker_factory=...)
-  simulation            simulate_navigation -> NavigationRun (the measured figures)
+  simulation            simulate_navigation -> NavigationRun (the measured figures, falls)
+  margin                the DCBF margin measured from the prediction's drift on logged runs
 
 Only the walker contract is assumed of the walker: ``command`` in,
-``measured_outputs`` and ``pose_world`` out.
+``measured_outputs`` and ``pose_world`` out, and optionally
+``SetInitialConditions(context, pose_world, command)`` and
+``FallReason(root_context)`` (the walkers of ``drake_cassie.walkers``).
 """

@@ -12,9 +12,10 @@ The walker is whatever ``walker_factory(builder)`` adds to the builder: any
 system with an input port ``command`` [vx_d m/s, vy_d m/s, z_d m,
 yawrate_d rad/s] and output ports ``measured_outputs`` [vx m/s, vy m/s, z m,
 yaw_rate rad/s] and ``pose_world`` [x m, y m, yaw rad] (the walker contract
-of ARCHITECTURE.md). The default is the identified surrogate; a later issue
-passes a factory that adds the full Cassie closed loop instead. The planner
-and the Kalman filter always use the identified ``model``.
+of ARCHITECTURE.md). The default is the identified surrogate;
+``drake_cassie.walkers.MakeWalkerFactory`` adds any walker, the full Cassie
+closed loop included (``drake-cassie navigate --walker``). The planner and
+the Kalman filter always use the identified ``model``.
 
 Exported ports of the returned diagram: ``pose_world``, ``measured_outputs``,
 ``command`` (planner output), ``filtered_command`` (walker input),

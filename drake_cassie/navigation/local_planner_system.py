@@ -15,9 +15,13 @@ the plan's first command until the next update.
 
 A failed or infeasible solve never raises: the planner falls back to the
 previous plan's next command (the stored plan is shifted by one step, so
-consecutive failures walk along it), and once that plan is used up to a
+consecutive failures walk along it) while that plan, rolled out from the
+current state, stays clear of every buffered obstacle; once it is used up
+or would lead into an obstacle from where the walker now is, to a
 safe stop (zero velocities and yaw rate, walking height held at its current
-filtered value so it does not stand up under an arch). Every call is
+filtered value so it does not stand up under an arch) -- except inside an
+obstacle's buffered clearance, where it never stops: it steps straight out
+of the nearest obstacle ("recover", at ``MpcDcbfConfig.recovery_speed``). Every call is
 recorded in :attr:`LocalPlannerSystem.records` with its wall time and, for
 fallbacks, the reason.
 
@@ -64,7 +68,7 @@ class PlannerRecord:
         solver_time: duration of the solver alone (s).
         success: the MPC returned a plan.
         status: solver status or exception text.
-        fallback: None on success, else "previous_plan" or "safe_stop".
+        fallback: None on success, else "previous_plan", "safe_stop" or "recover".
         command: the command sent.
         plan_positions: (N+1, 2) planned positions (m) if successful and
             plans are recorded, else None.
@@ -153,6 +157,44 @@ class LocalPlannerSystem(LeafSystem):
         """Set the held command (before the first update) in this system's context."""
         context.SetDiscreteState(self._command_state_index, np.asarray(command, dtype=float))
 
+    def _keeps_clear(self, s0, pose, plan) -> bool:
+        """True if the plan's remaining inputs, rolled out from the current state, keep
+        every buffered obstacle barrier >= 0 (or the state is unknown: trust the plan).
+
+        A plan made before the walker drifted may lead into an obstacle from
+        where the walker is now; then braking is safer than following it.
+        """
+        planner = self._planner
+        if s0 is None or planner.num_obstacles == 0:
+            return True
+        _, positions = planner.prediction.rollout(s0, pose[:2], plan.inputs)
+        return bool(np.all(planner.barrier_values(positions[1:]) >= 0.0))
+
+    def _safe_command(self, pose, height: float) -> tuple[np.ndarray, str]:
+        """Stand still ("safe_stop"), unless inside an obstacle's buffered clearance:
+        then step straight out of the nearest one ("recover") at the recovery speed.
+
+        The recovery velocity is the outward normal of the deepest buffered
+        obstacle, rotated into the heading frame and clipped to the input
+        bounds; yaw rate zero, height held (it may be under an arch).
+        """
+        planner, config = self._planner, self._planner.config
+        stop = np.array([0.0, 0.0, height, 0.0])
+        if planner.num_obstacles == 0 or not np.all(np.isfinite(pose)):
+            return stop, "safe_stop"
+        barriers = planner.barrier_values(pose[:2])
+        deepest = int(np.argmin(barriers))
+        if barriers[deepest] >= 0.0:
+            return stop, "safe_stop"
+        away_W = pose[:2] - planner.obstacle_centers[deepest]
+        norm = np.linalg.norm(away_W)
+        away_W = away_W / norm if norm > 1e-9 else np.array([math.cos(pose[2]), math.sin(pose[2])])
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        away_H = np.array([c * away_W[0] + s * away_W[1], -s * away_W[0] + c * away_W[1]])
+        command = np.array([*(config.recovery_speed * away_H), height, 0.0])
+        command = np.clip(command, config.input_lower, config.input_upper)
+        return command, "recover"
+
     # ----- update ----------------------------------------------------------
     def _Update(self, context, state):
         pose = self._pose_world_port.Eval(context)
@@ -163,6 +205,7 @@ class LocalPlannerSystem(LeafSystem):
         planner, config = self._planner, self._planner.config
         start, cpu_start = time.perf_counter(), time.process_time()
         solution = None
+        s0 = None
         try:
             if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(estimate))
                     and np.all(np.isfinite(filtered))):
@@ -180,7 +223,8 @@ class LocalPlannerSystem(LeafSystem):
         if solution is not None and solution.success:
             new_memory = PlannerMemory(plan=solution.plan, consecutive_fallbacks=0)
             command, fallback = solution.plan.inputs[0].copy(), None
-        elif memory.plan is not None and memory.consecutive_fallbacks < config.horizon_steps - 1:
+        elif (memory.plan is not None and memory.consecutive_fallbacks < config.horizon_steps - 1
+              and self._keeps_clear(s0, pose, memory.plan.shifted())):
             plan = memory.plan.shifted()
             new_memory = PlannerMemory(plan=plan,
                                        consecutive_fallbacks=memory.consecutive_fallbacks + 1)
@@ -189,7 +233,7 @@ class LocalPlannerSystem(LeafSystem):
             new_memory = PlannerMemory(plan=None,
                                        consecutive_fallbacks=memory.consecutive_fallbacks + 1)
             height = filtered[2] if np.isfinite(filtered[2]) else planner.nominal_command[2]
-            command, fallback = np.array([0.0, 0.0, height, 0.0]), "safe_stop"
+            command, fallback = self._safe_command(pose, height)
 
         self.records.append(PlannerRecord(
             time=context.get_time(),

@@ -18,7 +18,8 @@ Constraints:
     p_{k+1} = p_k + dt R(yaw_mid) v_mid           (midpoint rule; v = [vx, vy] outputs)
     d_i(p_{k+1}) >= omega_{k,i} alpha d_i(p_k)    (DCBF, 0 <= alpha <= 1)
     d_i(p) = |p - o_i|^2 - (R_robot + R_i + buffer)^2
-    u_min <= u_k <= u_max, y_min <= C s_k <= y_max (k >= 1)
+    u_min <= u_k <= u_max, y_min <= C s_k <= y_max (k >= 1; widened to the
+                                  reference rollout where it lies outside)
     z_k <= arch height - margin while the plan is near an arch footprint
     [p_N, yaw_N] = target + delta
 
@@ -61,6 +62,7 @@ from pydrake.solvers import (ClarabelSolver, IpoptSolver, MathematicalProgram, O
                              SnoptSolver, SolverOptions)
 from pydrake.symbolic import cos as symbolic_cos, sin as symbolic_sin
 
+from drake_cassie import names
 from drake_cassie.navigation.command_filter import low_pass_time_constant
 from drake_cassie.navigation.scenario import Scenario
 from drake_cassie.sysid.model import IdentifiedMimoModel
@@ -86,6 +88,10 @@ class MpcDcbfConfig:
         dcbf_alpha: alpha in d_{k+1} >= omega alpha d_k, in [0, 1].
         omega_weight: rho in rho (1 - omega)^2 (large: do not over-relax).
         safety_buffer: distance added to every obstacle radius (m).
+        step_margins: None, or N distances (m) added to every obstacle radius
+            at plan steps k = 1..N in place of safety_buffer (a margin that
+            grows along the horizon, e.g. measured drift; step 0 uses the
+            first). The fallbacks keep using safety_buffer.
         cruise_speed: speed of the path reference (m/s).
         path_position_weight: stage weight on |p_k - p_ref_k|^2 (1/m^2).
         path_yaw_weight: stage weight on (yaw_k - yaw_ref_k)^2 (1/rad^2).
@@ -94,7 +100,9 @@ class MpcDcbfConfig:
             height, 0].
         input_rate_weights: on u_k - u_{k-1} (u_{-1} = last command sent).
         output_rate_weights: dQ on y_{k+1} - y_k.
-        input_lower, input_upper: command bounds (m/s, m/s, m, rad/s).
+        input_lower, input_upper: command bounds (m/s, m/s, m, rad/s); by
+            default the walking command box (``names.WALKING_COMMAND_BOX``),
+            so the planner never asks the walker for a command it clips.
         output_lower, output_upper: bounds on predicted outputs, k >= 1.
         trust_region: |p_k - p_ref_k|_inf bound of the convex QP (m).
         yaw_trust_region: |yaw_k - yaw_ref_k| bound of the convex QP (rad).
@@ -102,6 +110,8 @@ class MpcDcbfConfig:
         arch_height_margin: height kept below an arch's limit (m).
         arch_approach_distance: distance from a footprint within which the
             height limit starts to apply (m).
+        recovery_speed: speed (m/s) at which the planner's fallback steps out
+            of an obstacle's buffered clearance instead of stopping in it.
         snopt_major_iterations: SNOPT major iteration limit.
         clarabel_tolerance: Clarabel gap / feasibility tolerances.
     """
@@ -112,6 +122,7 @@ class MpcDcbfConfig:
     dcbf_alpha: float = 0.8
     omega_weight: float = 1.0e3
     safety_buffer: float = 0.15
+    step_margins: list[float] | None = None
     cruise_speed: float = 1.0
     path_position_weight: float = 2.0
     path_yaw_weight: float = 0.2
@@ -119,8 +130,10 @@ class MpcDcbfConfig:
     input_weights: list[float] = field(default_factory=lambda: [0.1, 1.0, 20.0, 0.1])
     input_rate_weights: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0, 1.0])
     output_rate_weights: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0, 1.0])
-    input_lower: list[float] = field(default_factory=lambda: [-0.3, -0.5, 0.65, -0.8])
-    input_upper: list[float] = field(default_factory=lambda: [1.0, 0.5, 1.0, 0.8])
+    input_lower: list[float] = field(
+        default_factory=lambda: [low for low, _ in names.WALKING_COMMAND_BOX])
+    input_upper: list[float] = field(
+        default_factory=lambda: [high for _, high in names.WALKING_COMMAND_BOX])
     output_lower: list[float] = field(default_factory=lambda: [-0.5, -0.5, 0.6, -1.2])
     output_upper: list[float] = field(default_factory=lambda: [1.2, 0.5, 1.05, 1.2])
     trust_region: float = 0.1
@@ -128,6 +141,7 @@ class MpcDcbfConfig:
     omega_trust_region: float = 0.1
     arch_height_margin: float = 0.03
     arch_approach_distance: float = 0.5
+    recovery_speed: float = 0.3
     snopt_major_iterations: int = 100
     clarabel_tolerance: float = 1e-6
 
@@ -144,6 +158,12 @@ class MpcDcbfConfig:
             raise MpcConfigError(f"dcbf_alpha must be in [0, 1]; received {self.dcbf_alpha}")
         if self.safety_buffer < 0.0:
             raise MpcConfigError(f"safety_buffer must be >= 0 m; received {self.safety_buffer}")
+        if self.step_margins is not None:
+            margins = np.asarray(self.step_margins, dtype=float)
+            if margins.shape != (self.horizon_steps,) or not np.all(np.isfinite(margins)) \
+                    or np.any(margins < 0.0):
+                raise MpcConfigError(f"step_margins: expected {self.horizon_steps} finite values "
+                                     f">= 0 m (one per plan step); received {self.step_margins}")
         for name in ("terminal_weights",):
             if len(getattr(self, name)) != 3:
                 raise MpcConfigError(f"{name}: expected 3 values [x, y, yaw]; "
@@ -345,9 +365,39 @@ class MpcDcbfPlanner:
         self._centers = scenario.obstacle_centers
         self._inflated_radii = (scenario.obstacle_radii + scenario.robot_radius
                                 + config.safety_buffer)
+        # (N+1, num_obstacles) radii of the DCBF at steps k = 0..N.
+        if config.step_margins is None:
+            margins = np.full(config.horizon_steps + 1, config.safety_buffer)
+        else:
+            margins = np.concatenate([config.step_margins[:1], config.step_margins])
+        self._step_radii = (scenario.obstacle_radii + scenario.robot_radius)[None, :] + \
+            margins[:, None]
         self.nominal_command = np.array([0.0, 0.0, scenario.nominal_walking_height, 0.0])
+        self._check_arch_heights()
         self._build_layout()
         self._build_program()
+
+    def _check_arch_heights(self) -> None:
+        """Raise MpcConfigError if an arch asks for a height the walker cannot reach.
+
+        The planned limit (``max_walking_height - arch_height_margin``) must
+        lie above the steady height the model predicts for the lowest height
+        command (``input_lower[2]``), else no plan may pass under the arch.
+        """
+        cfg = self.config
+        lowest = self.nominal_command.copy()
+        lowest[2] = cfg.input_lower[2]
+        lowest_height = float(self.prediction.C[2] @ self.prediction.steady_state(lowest))
+        for arch in self.scenario.arches:
+            limit = arch.max_walking_height - cfg.arch_height_margin
+            if limit <= lowest_height:
+                raise MpcConfigError(
+                    f"arch '{arch.name}': planned height limit {limit:.3f} m "
+                    f"(max_walking_height {arch.max_walking_height} m - arch_height_margin "
+                    f"{cfg.arch_height_margin} m) is not above {lowest_height:.3f} m, the "
+                    f"height the model walks at under the lowest height command "
+                    f"{cfg.input_lower[2]} m: no plan can pass under it. Raise the arch or "
+                    f"lower input_lower[2] within the walker's command box")
 
     # ----- layout ----------------------------------------------------------
     @property
@@ -420,8 +470,8 @@ class MpcDcbfPlanner:
         A_out = scipy.sparse.csc_matrix(
             (np.concatenate(out_vals), (np.concatenate(out_rows), np.concatenate(out_cols))),
             shape=(N * 4, nv))
-        prog.AddLinearConstraint(A_out, np.tile(cfg.output_lower, N), np.tile(cfg.output_upper, N),
-                                 z)
+        self._output_bounds = prog.AddLinearConstraint(
+            A_out, np.tile(cfg.output_lower, N), np.tile(cfg.output_upper, N), z)
 
         # Bounds: inputs, omega >= 0, initial condition and trust region (updated per solve).
         self._input_bounds = prog.AddBoundingBoxConstraint(
@@ -538,10 +588,11 @@ class MpcDcbfPlanner:
             self.prog.AddConstraint(residual[1] == 0.0)
         W = z[self._iW]
         for i in range(self.num_obstacles):
-            o, radius = self._centers[i], self._inflated_radii[i]
+            o = self._centers[i]
             for k in range(N):
-                d_next = (P[k + 1, 0] - o[0])**2 + (P[k + 1, 1] - o[1])**2 - radius**2
-                d_now = (P[k, 0] - o[0])**2 + (P[k, 1] - o[1])**2 - radius**2
+                r_next, r_now = self._step_radii[k + 1, i], self._step_radii[k, i]
+                d_next = (P[k + 1, 0] - o[0])**2 + (P[k + 1, 1] - o[1])**2 - r_next**2
+                d_now = (P[k, 0] - o[0])**2 + (P[k, 1] - o[1])**2 - r_now**2
                 self.prog.AddConstraint(d_next - cfg.dcbf_alpha * W[k, i] * d_now >= 0.0)
 
     # ----- per-solve -------------------------------------------------------
@@ -625,6 +676,15 @@ class MpcDcbfPlanner:
         self._state_bounds.evaluator().set_bounds(
             np.concatenate([lower[:, :ns].ravel(), lower[:, ns:].ravel()]),
             np.concatenate([upper[:, :ns].ravel(), upper[:, ns:].ravel()]))
+
+        # Output bounds, widened where the reference rollout (the previous
+        # plan from the current estimate) already lies outside them: a
+        # walker whose measured state is out of bounds (a stepping sway, a
+        # push) leaves the program feasible and is brought back, not dropped.
+        ref_outputs = ref_states[1:] @ pred.C.T
+        self._output_bounds.evaluator().set_bounds(
+            np.minimum(np.asarray(cfg.output_lower), ref_outputs).ravel(),
+            np.maximum(np.asarray(cfg.output_upper), ref_outputs).ravel())
 
         rows, cols, vals, row_lower, row_upper = [], [], [], [], []
         row_count = 0
@@ -728,8 +788,8 @@ class MpcDcbfPlanner:
         if self.num_obstacles == 0:
             return row
         alpha, r, r_omega = cfg.dcbf_alpha, cfg.trust_region, cfg.omega_trust_region
-        d_ref = barrier_values(ref_positions, self._centers, self._inflated_radii)  # (N+1, no)
-        d_ref[0] = barrier_values(p0, self._centers, self._inflated_radii)
+        d_ref = barrier_values(ref_positions, self._centers, self._step_radii)  # (N+1, no)
+        d_ref[0] = barrier_values(p0, self._centers, self._step_radii[0])
         gradient = 2.0 * (ref_positions[:, None, :] - self._centers)              # (N+1, no, 2)
         for k in range(N):
             for i in range(self.num_obstacles):
@@ -811,8 +871,13 @@ class MpcDcbfPlanner:
     # ----- diagnostics -----------------------------------------------------
     def dcbf_residuals(self, plan: MpcPlan) -> np.ndarray:
         """d_i(p_{k+1}) - omega_{k,i} alpha d_i(p_k) along a plan, shape (N, num_obstacles)."""
-        d = barrier_values(plan.positions, self._centers, self._inflated_radii)
+        d = barrier_values(plan.positions, self._centers, self._step_radii)
         return d[1:] - plan.omega * self.config.dcbf_alpha * d[:-1]
+
+    @property
+    def obstacle_centers(self) -> np.ndarray:
+        """(num_obstacles, 2) obstacle axes in W (m)."""
+        return self._centers
 
     def barrier_values(self, positions) -> np.ndarray:
         """d_i at positions (..., 2) with this planner's inflated radii."""

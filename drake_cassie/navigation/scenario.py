@@ -18,6 +18,7 @@ height stays below ``max_walking_height``.
 
 import dataclasses
 import math
+import typing
 from dataclasses import field
 from pathlib import Path
 
@@ -124,11 +125,11 @@ class Goal:
     """Where the robot must go.
 
     Attributes:
-        position: [x, y] in W (m).
+        position: [x, y] in W (m); required (no default).
         tolerance: the goal counts as reached within this distance (m).
     """
 
-    position: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    position: list[float] = field(default_factory=lambda: [math.nan, math.nan])
     tolerance: float = 0.25
 
 
@@ -156,7 +157,8 @@ class Scenario:
         nominal_walking_height: commanded walking height away from arches (m).
         workspace: planning bounds.
         start: nominal start pose.
-        goal: goal position and tolerance.
+        goal: goal position and tolerance; required (a scenario without
+            one is a ScenarioError, not a goal at the origin).
         obstacles: cylinders to avoid.
         arches: height-limited passages.
     """
@@ -167,7 +169,7 @@ class Scenario:
     nominal_walking_height: float = 0.98
     workspace: Workspace = field(default_factory=Workspace)
     start: StartPose = field(default_factory=StartPose)
-    goal: Goal = field(default_factory=Goal)
+    goal: typing.Optional[Goal] = None
     obstacles: list[CylinderObstacle] = field(default_factory=list)
     arches: list[Arch] = field(default_factory=list)
 
@@ -225,6 +227,10 @@ def validate_scenario(scenario: Scenario, *, source: str = "scenario") -> None:
         fail(f"robot_radius must be > 0 m; received {scenario.robot_radius}")
     if not scenario.nominal_walking_height > 0.0:
         fail(f"nominal_walking_height must be > 0 m; received {scenario.nominal_walking_height}")
+    if scenario.goal is None:
+        fail("has no goal; add 'goal: {position: [x, y], tolerance: 0.25}'")
+    if all(math.isnan(v) for v in scenario.goal.position):
+        fail("goal.position is missing; add 'position: [x, y]' under 'goal'")
     for what, value in (("workspace.lower", scenario.workspace.lower),
                         ("workspace.upper", scenario.workspace.upper),
                         ("start.position", scenario.start.position),

@@ -7,7 +7,12 @@ the goal tolerance) or ``max_time`` passes, and returns a
 goal reached, completion time, minimum robot-obstacle clearance (radii
 subtracted), minimum clearance to each arch while under it
 (``max_walking_height - z``, using the walker's noise-free outputs when it
-has them), MPC call times and fallbacks.
+has them), the highest pelvis while under an arch, MPC call times and
+fallbacks.
+
+A walker that has ``FallReason(root_context)`` (the Cassie walkers) is
+checked every ``log_period``; a fall ends the episode (not the process):
+``fell_at`` / ``fall_reason`` say when and why.
 """
 
 import collections
@@ -19,7 +24,8 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
-from drake_cassie.navigation.diagram import (LOGGED_PORTS, PLANNER_NAME, NavigationConfig,
+from drake_cassie.navigation.diagram import (LOGGED_PORTS, PLANNER_NAME, WALKER_NAME,
+                                             NavigationConfig,
                                              MakeNavigationDiagram,
                                              SetNavigationInitialConditions, WalkerFactory)
 from drake_cassie.navigation.global_planner import GlobalPath, plan_global_path
@@ -39,6 +45,10 @@ class NavigationRun:
             distance robot cylinder - obstacle cylinder.
         min_arch_clearance: min of max_walking_height - z while the robot's
             cylinder overlaps an arch footprint (None if never under one).
+        max_height_under_arch: highest z (m) while any part of the robot's
+            cylinder overlaps an arch footprint (None if never under one).
+        arch_limit: the lowest max_walking_height of the arches it was
+            under (m; None if never under one).
         time_under_arch: total time spent under arches.
         wall_times: (num_updates,) duration of each planner update.
         cpu_times: (num_updates,) process CPU time of each planner update.
@@ -49,6 +59,8 @@ class NavigationRun:
         logs: sample times ("time") and the logged ports (rows = samples).
         global_path: the path followed.
         plans: (time, planned positions) per successful update, if recorded.
+        fell_at: simulation time of a fall (s), or None.
+        fall_reason: why the walker is down, or None.
     """
 
     reached_goal: bool
@@ -66,6 +78,19 @@ class NavigationRun:
     logs: dict
     global_path: GlobalPath
     plans: list
+    fell_at: float | None = None
+    fall_reason: str | None = None
+    max_height_under_arch: float | None = None
+    arch_limit: float | None = None
+
+    @property
+    def outcome(self) -> str:
+        """"reached goal at t = ... s", "fell at t = ... s: <reason>" or "timed out at ..."."""
+        if self.fell_at is not None:
+            return f"fell at t = {self.fell_at:.2f} s: {self.fall_reason}"
+        if self.reached_goal:
+            return f"reached goal at t = {self.completion_time:.2f} s"
+        return f"goal not reached by t = {self.final_time:.2f} s"
 
 
 def simulate_navigation(scenario: Scenario, model: IdentifiedMimoModel,
@@ -84,7 +109,11 @@ def simulate_navigation(scenario: Scenario, model: IdentifiedMimoModel,
 
     Raises:
         ScenarioError: start in collision, goal unreachable.
+        ValueError: max_time not a positive finite number.
     """
+    if not (np.isfinite(max_time) and max_time > 0.0):
+        raise ValueError(f"max_time must be a positive finite number of seconds; "
+                         f"received {max_time}")
     config = config or NavigationConfig()
     if start_pose is None:
         start_pose = [*scenario.start.position, scenario.start.yaw]
@@ -102,11 +131,20 @@ def simulate_navigation(scenario: Scenario, model: IdentifiedMimoModel,
     goal = np.asarray(scenario.goal.position, dtype=float)
     pose_port = diagram.GetOutputPort("pose_world")
     reached = {"time": None}
+    fall = {"time": None, "reason": None, "next_check": 0.0}
+    fall_reason = getattr(diagram.GetSubsystemByName(WALKER_NAME), "FallReason", None)
 
     def monitor(root_context):
+        now = root_context.get_time()
+        if fall_reason is not None and now >= fall["next_check"]:
+            fall["next_check"] = now + config.log_period
+            reason = fall_reason(root_context)
+            if reason is not None:
+                fall["time"], fall["reason"] = now, reason
+                return EventStatus.ReachedTermination(diagram, f"fell at t = {now:.3f} s")
         pose = pose_port.Eval(root_context)
         if np.linalg.norm(pose[:2] - goal) < scenario.goal.tolerance:
-            reached["time"] = root_context.get_time()
+            reached["time"] = now
             return EventStatus.ReachedTermination(diagram, "goal reached")
         return EventStatus.DidNothing()
 
@@ -115,7 +153,16 @@ def simulate_navigation(scenario: Scenario, model: IdentifiedMimoModel,
     integrator.set_maximum_step_size(config.log_period)
     simulator.Initialize()
     start = time.perf_counter()
-    simulator.AdvanceTo(max_time)
+    try:
+        simulator.AdvanceTo(max_time)
+    except RuntimeError as error:
+        if fall_reason is None:
+            raise
+        # A Cassie walker whose simulation breaks down (e.g. the contact
+        # solver after a fall between two checks) ends this episode only.
+        reason = fall_reason(context)
+        fall["time"] = context.get_time()
+        fall["reason"] = reason or f"simulation failed: {str(error).splitlines()[0]}"
     simulation_wall_time = time.perf_counter() - start
 
     logs = {}
@@ -132,13 +179,15 @@ def simulate_navigation(scenario: Scenario, model: IdentifiedMimoModel,
     clearance = scenario.obstacle_clearances(positions)
     min_obstacle_clearance = float(clearance.min()) if clearance.size else float("inf")
     heights = logs.get("true_outputs", logs["measured_outputs"])[:, 2]
-    arch_clearances = []
+    arch_clearances, heights_under, limits_under = [], [], []
     time_under_arch = 0.0
     dt = np.diff(logs["time"], append=logs["time"][-1])
     for arch in scenario.arches:
         under = arch.overlaps(positions, scenario.robot_radius)
         if np.any(under):
             arch_clearances.append(float(np.min(arch.max_walking_height - heights[under])))
+            heights_under.append(float(np.max(heights[under])))
+            limits_under.append(float(arch.max_walking_height))
             time_under_arch += float(np.sum(dt[under]))
     return NavigationRun(
         reached_goal=reached["time"] is not None,
@@ -155,4 +204,7 @@ def simulate_navigation(scenario: Scenario, model: IdentifiedMimoModel,
         simulation_wall_time=simulation_wall_time,
         logs=logs,
         global_path=global_path,
-        plans=[(r.time, r.plan_positions) for r in records if r.plan_positions is not None])
+        plans=[(r.time, r.plan_positions) for r in records if r.plan_positions is not None],
+        fell_at=fall["time"], fall_reason=fall["reason"],
+        max_height_under_arch=max(heights_under) if heights_under else None,
+        arch_limit=min(limits_under) if limits_under else None)

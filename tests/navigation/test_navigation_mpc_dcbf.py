@@ -105,12 +105,15 @@ def test_arch_height_limit_holds_in_plans_under_the_arch():
 
 
 def test_infeasible_problem_returns_a_failed_solution_not_an_exception():
-    """A state far outside the output bounds yields success=False with the solver status."""
+    """Heading into a pillar at 3 m/s from its clearance's edge yields success=False."""
     scenario = load_scenario()
     planner = MpcDcbfPlanner(MODEL, scenario, MpcDcbfConfig())
     too_fast = planner.prediction.steady_state([3.0, 0.0, 0.98, 0.0])  # vx ~ 3.2 m/s > 1.2
-    reference = path_reference(plan_global_path(scenario), [0.0, 0.0], 0.0, 1.0, 0.1, 20)
-    solution = planner.solve(too_fast, [0.0, 0.0], reference)
+    pillar = scenario.obstacles[1]
+    edge = [pillar.center[0] - pillar.radius - scenario.robot_radius
+            - planner.config.safety_buffer - 0.01, pillar.center[1]]
+    reference = path_reference(plan_global_path(scenario), edge, 0.0, 1.0, 0.1, 20)
+    solution = planner.solve(too_fast, edge, reference)
     assert not solution.success
     assert solution.plan is None
     assert "Infeasible" in solution.status
@@ -123,3 +126,15 @@ def test_invalid_config_names_the_problem():
         MpcDcbfPlanner(MODEL, scenario, MpcDcbfConfig(solver="gurobi_magic"))
     with pytest.raises(MpcConfigError, match=r"dcbf_alpha must be in \[0, 1\]"):
         MpcDcbfConfig(dcbf_alpha=1.5).validate()
+
+
+def test_arch_below_the_walkers_height_range_is_refused():
+    """An arch whose limit minus margin the walker cannot crouch to is a MpcConfigError."""
+    from drake_cassie.navigation.scenario import load_scenario_from_string
+    from drake_cassie.paths import SCENARIOS_DIR
+    text = (SCENARIOS_DIR / "paper_arch.yaml").read_text()
+    low = load_scenario_from_string(text.replace("max_walking_height: 0.86",
+                                                 "max_walking_height: 0.80"))
+    with pytest.raises(MpcConfigError, match="arch 'arch': planned height limit 0.770 m.*"
+                                             "no plan can pass under it"):
+        MpcDcbfPlanner(MODEL, low, MpcDcbfConfig())

@@ -37,7 +37,7 @@ def update(system, simulator, time):
 
 
 def test_forced_infeasible_problem_triggers_fallback_not_exception(planner_and_context):
-    """An infeasible MPC falls back to the previous plan's next command, then to a safe stop."""
+    """A failed MPC falls back to the previous plan's next command, then to a safe stop."""
     system, simulator = planner_and_context
     context = simulator.get_mutable_context()
     first = update(system, simulator, 0.0)
@@ -45,14 +45,14 @@ def test_forced_infeasible_problem_triggers_fallback_not_exception(planner_and_c
     plan = context.get_abstract_state(0).get_value().plan
     np.testing.assert_allclose(first, plan.inputs[0])
 
-    # Estimated walking speed 3 m/s: outside the admissible outputs, infeasible.
-    too_fast = steady_state_of(MODEL, [3.0, 0.0, 0.98, 0.0])
-    system.get_estimated_state_input_port().FixValue(context, too_fast)
+    # An estimate the planner cannot use (lost): walk along the last plan.
+    nominal_state = steady_state_of(MODEL, NOMINAL)
+    system.get_estimated_state_input_port().FixValue(context, np.full(nominal_state.size, np.nan))
     second = update(system, simulator, 0.1)
     record = system.records[-1]
     assert not record.success
     assert record.fallback == "previous_plan"
-    assert "Infeasible" in record.status
+    assert "non-finite planner inputs" in record.status
     np.testing.assert_allclose(second, plan.inputs[1])
 
     horizon = system.planner.config.horizon_steps
@@ -63,9 +63,50 @@ def test_forced_infeasible_problem_triggers_fallback_not_exception(planner_and_c
     assert sum(r.fallback == "previous_plan" for r in system.records) == horizon - 1
 
     # Recovery: a feasible state gives a fresh plan again.
-    system.get_estimated_state_input_port().FixValue(context, steady_state_of(MODEL, NOMINAL))
+    system.get_estimated_state_input_port().FixValue(context, nominal_state)
     update(system, simulator, 0.1 * (horizon + 2))
     assert system.records[-1].success
+
+
+def test_infeasible_step_next_to_an_obstacle_brakes_instead_of_following_the_old_plan(
+        planner_and_context):
+    """Heading into a pillar at 3 m/s from its clearance's edge is infeasible; the old plan,
+    rolled out from there, would enter the pillar, so the planner stops instead."""
+    system, simulator = planner_and_context
+    context = simulator.get_mutable_context()
+    update(system, simulator, 0.0)
+    assert system.records[-1].success
+    pillar = system.planner.scenario.obstacles[1]
+    clearance = pillar.radius + system.planner.scenario.robot_radius + \
+        system.planner.config.safety_buffer
+    system.get_estimated_state_input_port().FixValue(
+        context, steady_state_of(MODEL, [3.0, 0.0, 0.98, 0.0]))
+    system.get_pose_world_input_port().FixValue(
+        context, [pillar.center[0] - clearance - 0.01, pillar.center[1], 0.0])
+    command = update(system, simulator, 0.1)
+    record = system.records[-1]
+    assert not record.success and "Infeasible" in record.status
+    assert record.fallback == "safe_stop"
+    np.testing.assert_allclose(command, [0.0, 0.0, NOMINAL[2], 0.0])
+
+
+def test_safe_stop_never_stays_inside_an_obstacles_clearance(planner_and_context):
+    """Failing inside a pillar's buffered clearance, the fallback steps out, away from it."""
+    system, simulator = planner_and_context
+    context = simulator.get_mutable_context()
+    pillar = system.planner.scenario.obstacles[1]
+    inside = np.array([pillar.center[0] - 0.8 - 0.3 + 0.05, pillar.center[1], 0.3])
+    system.get_pose_world_input_port().FixValue(context, inside)
+    system.get_estimated_state_input_port().FixValue(context, np.full(
+        system.get_estimated_state_input_port().size(), np.nan))  # forces a failure
+    command = update(system, simulator, 0.0)
+    record = system.records[-1]
+    assert record.fallback == "recover"
+    yaw = inside[2]
+    away_W = np.array([np.cos(yaw) * command[0] - np.sin(yaw) * command[1],
+                       np.sin(yaw) * command[0] + np.cos(yaw) * command[1]])
+    np.testing.assert_allclose(away_W, [-system.planner.config.recovery_speed, 0.0], atol=1e-9)
+    assert command[3] == 0.0 and command[2] == pytest.approx(NOMINAL[2])
 
 
 def test_solver_exception_is_recorded_and_falls_back(planner_and_context, monkeypatch):

@@ -63,6 +63,27 @@ def test_malformed_scenarios_raise_clear_errors(edit, message):
         load_scenario_from_string(VALID.replace(old, new, 1))
 
 
+def test_scenario_without_a_goal_is_an_error():
+    """No goal (or a goal without a position) is a ScenarioError, not a goal at [0, 0]."""
+    no_goal = VALID.replace("goal: {position: [5.0, 0.0], tolerance: 0.2}\n", "")
+    with pytest.raises(ScenarioError, match="has no goal"):
+        load_scenario_from_string(no_goal)
+    with pytest.raises(ScenarioError, match="goal.position is missing"):
+        load_scenario_from_string(VALID.replace("goal: {position: [5.0, 0.0], tolerance: 0.2}",
+                                                "goal: {tolerance: 0.2}"))
+
+
+def test_paper_arch_limit_is_inside_the_walkers_height_range():
+    """The arch's limit minus the planner's margin is in [0.80, 1.00] m, 0.1 m below nominal."""
+    from drake_cassie import names
+    from drake_cassie.navigation.mpc_dcbf import MpcDcbfConfig
+    scenario = load_scenario()
+    planned = scenario.arches[0].max_walking_height - MpcDcbfConfig().arch_height_margin
+    low, high = names.WALKING_COMMAND_BOX[2]
+    assert low < planned <= high
+    assert planned <= scenario.nominal_walking_height - 0.1
+
+
 def test_missing_file_is_a_scenario_error(tmp_path):
     """A missing scenario file raises ScenarioError with its path."""
     with pytest.raises(ScenarioError, match="does not exist"):
