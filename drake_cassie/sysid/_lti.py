@@ -173,6 +173,9 @@ def _expm(matrix: np.ndarray) -> np.ndarray:
     machine costs up to a millisecond per call; this is called for every
     filter the fit builds. The series is truncated at order 16 after scaling
     the 1-norm below 0.25 (remainder < 0.25^17 / 17! ~ 1e-25 relative).
+    An exponential beyond the float range (a far-unstable candidate met
+    during a structure search) comes back non-finite, silently: the fit
+    scores such a candidate as no fit.
     """
     norm = float(np.max(np.sum(np.abs(matrix), axis=1))) if matrix.size else 0.0
     squarings = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
@@ -182,8 +185,9 @@ def _expm(matrix: np.ndarray) -> np.ndarray:
     for order in range(1, 17):
         term = term @ scaled / order
         result += term
-    for _ in range(squarings):
-        result = result @ result
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(squarings):
+            result = result @ result
     return result
 
 
