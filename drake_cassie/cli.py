@@ -7,6 +7,7 @@ Verbs:
   navigate         MPC-DCBF navigation: the identified surrogate or Cassie in the loop (--walker)
   navigation-margin  the DCBF margin measured from a walker's navigation drift
   identify         identify the closed loop of a walking actor (transfer functions)
+  compare          validate a walker's identified surrogate against Cassie on fresh commands
   train            run a training recipe (models/recipes/<policy>.yaml): DAgger, refits, ship
   train-policy     one behaviour cloning + DAgger run from command-line flags
   export-diagrams  write diagrams/*.dot and *.svg
@@ -30,6 +31,7 @@ VERBS = {
     "navigate": "drake_cassie.experiments.navigate",
     "navigation-margin": "drake_cassie.experiments.navigation_margin",
     "identify": "drake_cassie.experiments.identify",
+    "compare": "drake_cassie.experiments.compare",
     "train": "drake_cassie.learning.recipe",
     "train-policy": "drake_cassie.learning.train",
     "export-diagrams": "drake_cassie.experiments.export_diagrams",
