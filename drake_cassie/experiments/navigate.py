@@ -334,16 +334,38 @@ def navigation_config(setup: RunSetup) -> NavigationConfig:
 CACHE_KEY_DEFAULTS = {"margin": "fixed", "step_margins": None, "command_limits": "box"}
 
 
+def draw_scenario(meshcat, scenario) -> None:
+    """Pillars as 2 m cylinders and each arch's pelvis-height limit as a translucent slab."""
+    from pydrake.geometry import Box, Cylinder, Rgba
+    from pydrake.math import RigidTransform, RollPitchYaw
+    for obstacle in scenario.obstacles:
+        path = f"scenario/{obstacle.name}"
+        meshcat.SetObject(path, Cylinder(obstacle.radius, 2.0), Rgba(0.6, 0.4, 0.3, 1.0))
+        meshcat.SetTransform(path, RigidTransform([*obstacle.center, 1.0]))
+    for arch in scenario.arches:
+        path = f"scenario/{arch.name}_pelvis_limit"
+        meshcat.SetObject(path, Box(arch.length, arch.width, 0.02), Rgba(0.9, 0.2, 0.2, 0.4))
+        meshcat.SetTransform(path, RigidTransform(RollPitchYaw(0.0, 0.0, arch.yaw),
+                                                  [*arch.center, arch.max_walking_height]))
+    goal = scenario.goal
+    meshcat.SetObject("scenario/goal", Cylinder(goal.tolerance, 0.01), Rgba(0.2, 0.8, 0.2, 0.6))
+    meshcat.SetTransform("scenario/goal", RigidTransform([*goal.position, 0.005]))
+
+
 def run_or_load(scenario, setup: RunSetup, seed, run_index, results_dir: Path,
-                overwrite: bool):
-    """Run one episode (or load it if already on disk); returns (summary, logs, cached)."""
+                overwrite: bool, html: Path | None = None):
+    """Run one episode (or load it if already on disk); returns (summary, logs, cached).
+
+    ``html``: simulate afresh with Cassie drawn in Meshcat (scenario included)
+    and write the recording there as a standalone HTML replay.
+    """
     directory = results_dir / scenario.name / walkers.walker_name(setup.walker) / (
         setup.solver + _variant_label(setup))
     directory.mkdir(parents=True, exist_ok=True)
     stem = directory / f"seed{seed}_run{run_index}"
     json_file, npz_file = stem.with_suffix(".json"), stem.with_suffix(".npz")
     key = dict(setup.cache_key(), scenario=scenario.name)
-    if json_file.is_file() and npz_file.is_file() and not overwrite:
+    if json_file.is_file() and npz_file.is_file() and not overwrite and html is None:
         summary = json.loads(json_file.read_text())
         if all(summary.get(k, CACHE_KEY_DEFAULTS.get(k)) == v for k, v in key.items()):
             with np.load(npz_file) as data:
@@ -353,9 +375,21 @@ def run_or_load(scenario, setup: RunSetup, seed, run_index, results_dir: Path,
     config = navigation_config(setup)
     model = walkers.load_walker_model(setup.planner_model_file)
     cassie = walkers.is_cassie_walker(setup.walker)
+    meshcat, recorded = None, []
     if cassie:
         command = np.array([0.0, 0.0, scenario.nominal_walking_height, 0.0])  # starts standing
-        factory = walkers.MakeWalkerFactory(setup.walker)
+        if html is not None:
+            from pydrake.geometry import Meshcat
+            meshcat = Meshcat()
+            draw_scenario(meshcat, scenario)
+        make = walkers.MakeWalkerFactory(setup.walker, meshcat=meshcat)
+
+        def factory(builder):
+            walker = make(builder)
+            if walker.visualizer is not None:
+                walker.visualizer.StartRecording()
+                recorded.append(walker.visualizer)
+            return walker
     else:
         walker = dataclasses.replace(setup.walker,
                                      measurement_noise_std=config.measurement_noise_std,
@@ -364,6 +398,12 @@ def run_or_load(scenario, setup: RunSetup, seed, run_index, results_dir: Path,
     run = simulate_navigation(scenario, model, config, start_pose=pose, initial_command=command,
                               generator=generator, max_time=setup.max_time,
                               walker_factory=factory)
+    for visualizer in recorded:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+        Path(html).parent.mkdir(parents=True, exist_ok=True)
+        Path(html).write_text(meshcat.StaticHtml())
+        print(f"  wrote the Meshcat replay {html}", flush=True)
     summary = run_summary(run, pose, command, setup.solver, seed, run_index)
     summary.update(key, walker_kind=setup.walker.kind,
                    wall_times_ms=(run.wall_times * 1e3).round(4).tolist(),
@@ -696,6 +736,10 @@ def main(argv=None):
                         help="the closed-loop run records JSON (see the description)")
     parser.add_argument("--diagrams-dir", type=Path, default=paths.DIAGRAMS_DIR)
     parser.add_argument("--overwrite", action="store_true", help="rerun finished runs")
+    parser.add_argument("--html", type=Path, default=None,
+                        help="Cassie walkers: rerun the first run drawn in Meshcat (pillars, "
+                             "the arch's pelvis-height limit, the goal) and write a standalone "
+                             "HTML replay here, e.g. diagrams/navigation/paper_arch_replay.html")
     args = parser.parse_args(argv)
     prog = parser.prog
     try:
@@ -733,8 +777,9 @@ def main(argv=None):
     for run_index in range(args.runs):
         start = time.perf_counter()
         try:
-            summary, logs, cached = run_or_load(scenario, setup, args.seed, run_index,
-                                                args.results_dir, args.overwrite)
+            summary, logs, cached = run_or_load(
+                scenario, setup, args.seed, run_index, args.results_dir, args.overwrite,
+                html=args.html if run_index == 0 else None)
         except ScenarioError as error:  # e.g. a randomised start in collision: skip this run
             print(f"  run {run_index}: refused before simulating: {error}", flush=True)
             continue
