@@ -10,8 +10,8 @@ from drake_cassie import names
 from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig
 
 
-def _contact_pairs_after_one_step(hip_roll: float, leg_contact: bool = True):
-    """Body pairs in contact (and force, N) one plant step after a pose in the air."""
+def _one_step_in_the_air(hip_roll: float, leg_contact: bool = True):
+    """(diagram, cassie, simulator) one plant step after a pose with the feet 0.5 m up."""
     builder = DiagramBuilder()
     cassie = AddCassie(builder, CassieConfig(leg_contact=leg_contact))
     diagram = builder.Build()
@@ -19,13 +19,21 @@ def _contact_pairs_after_one_step(hip_roll: float, leg_contact: bool = True):
     plant = cassie.plant
     context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     plant.SetFreeBodyPose(context, plant.GetBodyByName(names.PELVIS_BODY),
-                          RigidTransform([0.0, 0.0, 1.5]))  # feet 0.5 m above the ground
+                          RigidTransform([0.0, 0.0, 1.5]))
     for side, sign in (("left", 1.0), ("right", -1.0)):  # hip roll mirrors across the legs
         plant.GetJointByName(names.leg_name(side, "hip_roll")).set_angle(context, sign * hip_roll)
     for port in (cassie.desired_motor_state_input, cassie.feedforward_torque_input):
         port.FixValue(context, np.zeros(port.size()))
     simulator.AdvanceTo(cassie.config.time_step)
-    contacts = plant.get_contact_results_output_port().Eval(context)
+    return diagram, cassie, simulator
+
+
+def _contact_pairs_after_one_step(hip_roll: float, leg_contact: bool = True):
+    """Body pairs in contact (and force, N) one plant step after a pose in the air."""
+    _, cassie, simulator = _one_step_in_the_air(hip_roll, leg_contact)
+    plant = cassie.plant
+    contacts = plant.get_contact_results_output_port().Eval(
+        plant.GetMyContextFromRoot(simulator.get_context()))
     pairs = []
     for i in range(contacts.num_point_pair_contacts()):
         info = contacts.point_pair_contact_info(i)
@@ -96,18 +104,6 @@ def test_foot_leg_capsule_never_meets_the_ground():
 def test_leg_contact_is_not_a_fall():
     """The fall monitor counts only robot-ground contact: legs pressed together are no fall."""
     from drake_cassie.robot.fall_detection import FallMonitor
-    builder = DiagramBuilder()
-    cassie = AddCassie(builder, CassieConfig(leg_contact=True))
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    plant = cassie.plant
-    context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
-    plant.SetFreeBodyPose(context, plant.GetBodyByName(names.PELVIS_BODY),
-                          RigidTransform([0.0, 0.0, 1.5]))
-    for side, sign in (("left", 1.0), ("right", -1.0)):
-        plant.GetJointByName(names.leg_name(side, "hip_roll")).set_angle(context, -0.2 * sign)
-    for port in (cassie.desired_motor_state_input, cassie.feedforward_torque_input):
-        port.FixValue(context, np.zeros(port.size()))
-    simulator.AdvanceTo(cassie.config.time_step)
-    assert plant.get_contact_results_output_port().Eval(context).num_point_pair_contacts() > 0
+    diagram, cassie, simulator = _one_step_in_the_air(hip_roll=-0.2)
+    assert _contact_pairs_after_one_step(hip_roll=-0.2)
     assert FallMonitor(diagram, cassie).check(simulator.get_context()) is None
