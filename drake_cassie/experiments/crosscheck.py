@@ -20,7 +20,7 @@ Each sequence holds random commands, uniform over the walking command box
 Drake runs' own start (``run_walking``'s: the home keyframe for a policy,
 the standing fixed point for the expert). Both simulators run the
 project's actor system at its own period with the same joint PD gains and
-effort limits (:mod:`drake_cassie.crosscheck.runner`). Printed side by
+effort limits (:mod:`drake_cassie.experiments.crosscheck_runs`). Printed side by
 side: falls (fall_detection's criteria), time to fall, tracking RMSE per
 channel (1 s averages after 1 s of settling following each command change,
 as evaluate-walking), leg-leg contacts per sequence (contact events: a
@@ -103,7 +103,7 @@ def run_mapping_check(mjcf: str, actor: str, leg_contact: bool):
 
 def summarize(records: list[dict], simulator: str) -> dict | None:
     """Table figures of one simulator over the sequences' records (None if it did not run)."""
-    from drake_cassie.crosscheck.runner import SequenceFigures
+    from drake_cassie.experiments.crosscheck_runs import SequenceFigures
     pairs = [(r["settings"]["index"], SequenceFigures.from_dict(r[simulator]))
              for r in records if r.get(simulator)]
     if not pairs:
@@ -184,7 +184,7 @@ def crosscheck(mjcf: str, actor: str, sequences: int, duration: float, seed: int
     ``report``: also write the mapping check and the table there (Markdown).
     """
     from drake_cassie.crosscheck.mujoco_cassie import CrosscheckError
-    from drake_cassie.crosscheck.runner import (LEG_CONTACT_COUNTING, SequenceJob, run_sequence,
+    from drake_cassie.experiments.crosscheck_runs import (LEG_CONTACT_COUNTING, SequenceJob, run_sequence,
                                                 stored_record)
     from drake_cassie.experiments.evaluate_walking import results_name
     from drake_cassie.experiments.walking_runs import parallel_map

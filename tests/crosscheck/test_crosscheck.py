@@ -15,7 +15,7 @@ from drake_cassie import names  # noqa: E402
 from drake_cassie.crosscheck.mujoco_cassie import (MAPPING_TOLERANCE, CrosscheckError,  # noqa: E402
                                                    MujocoCassie, MujocoNotInstalled,
                                                    check_mapping, import_mujoco, load_mjcf)
-from drake_cassie.crosscheck.runner import ActorTicker, command_sequence  # noqa: E402
+from drake_cassie.experiments.crosscheck_runs import ActorTicker, command_sequence  # noqa: E402
 from drake_cassie.experiments import crosscheck  # noqa: E402
 from drake_cassie.experiments.walking_runs import (build_walking_simulation,  # noqa: E402
                                                    make_actor_factory)
@@ -230,7 +230,7 @@ def test_mujoco_falls_by_the_fall_detection_criteria(drake_cassie):
 def test_drake_leg_contacts_are_the_left_right_pairs_scene_graph_finds():
     """DrakeLegContacts finds exactly the left-right geometry pairs in contact (none if none)."""
     from pydrake.systems.analysis import Simulator
-    from drake_cassie.crosscheck.runner import DrakeLegContacts
+    from drake_cassie.experiments.crosscheck_runs import DrakeLegContacts
     from drake_cassie.crosscheck.mujoco_cassie import body_side
     builder = DiagramBuilder()
     handles = AddCassie(builder, make_actor_factory(ACTOR)[1])
