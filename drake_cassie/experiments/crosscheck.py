@@ -184,8 +184,8 @@ def crosscheck(mjcf: str, actor: str, sequences: int, duration: float, seed: int
     ``report``: also write the mapping check and the table there (Markdown).
     """
     from drake_cassie.crosscheck.mujoco_cassie import CrosscheckError
-    from drake_cassie.experiments.crosscheck_runs import (LEG_CONTACT_COUNTING, SequenceJob, run_sequence,
-                                                stored_record)
+    from drake_cassie.experiments.crosscheck_runs import (LEG_CONTACT_COUNTING, SequenceJob,
+                                                          run_sequence, stored_record)
     from drake_cassie.experiments.evaluate_walking import results_name
     from drake_cassie.experiments.walking_runs import parallel_map
     mjcf = str(Path(mjcf).resolve()) if Path(mjcf).exists() else str(mjcf)
