@@ -74,11 +74,12 @@ DEFAULT_RESULTS_DIR = paths.REPOSITORY_ROOT / "results" / "navigation"
 DEFAULT_PLOT = paths.DIAGRAMS_DIR / "navigation" / "paper_arch_runs.png"
 DEFAULT_WALKER = f"surrogate:{PAPER_CNN_MODEL_FILE}"
 # Std of Cassie's measured_outputs [vx m/s, vy m/s, z m, yaw_rate rad/s]
-# about their 1 s moving average while navigating (the stepping sway the
-# identified model does not predict; mlp_walking on paper_arch, seed 0,
-# run 0): the Kalman filter's measurement noise for Cassie walkers, so the
-# estimate follows the walked mean, not the sway within each step.
-CASSIE_STEPPING_SWAY_STD = [0.23, 0.23, 0.02, 0.84]
+# about their 1 s moving average (the stepping sway the identified model
+# does not predict), measured on no navigation layout: mlp_walking's four
+# validation runs of ``drake-cassie compare`` (seed 100, 60 s per channel).
+# The Kalman filter's measurement noise for Cassie walkers, so the estimate
+# follows the walked mean, not the sway within each step.
+CASSIE_STEPPING_SWAY_STD = [0.04, 0.14, 0.006, 0.11]
 START_POSITION_HALF_RANGE = (0.3, 0.5)  # m, uniform around the scenario start (x, y)
 START_YAW_HALF_RANGE = 0.3              # rad
 START_SPEED_RANGE = (0.0, 0.3)          # m/s, steady forward walking at t = 0
