@@ -41,13 +41,13 @@ or a failed mapping check.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from drake_cassie.records import write_json_atomic
 
 from drake_cassie import names
 
@@ -170,12 +170,6 @@ def table_lines(summaries: dict) -> list[str]:
             for label, values in rows]
 
 
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
-
-
 def crosscheck(mjcf: str, actor: str, sequences: int, duration: float, seed: int, drake: bool,
                leg_contact: bool, workers: int, results: Path,
                report: Path | None = None) -> dict:
@@ -235,7 +229,7 @@ def crosscheck(mjcf: str, actor: str, sequences: int, duration: float, seed: int
                "actuation": actuation,
                "leg_contact_counting": LEG_CONTACT_COUNTING, "summaries": summaries,
                "records": [Path(j.record_path).name for j in jobs], "wall_time": wall}
-    _write_json(directory / "summary.json", summary)
+    write_json_atomic(directory / "summary.json", summary)
     if report is not None:
         report.parent.mkdir(parents=True, exist_ok=True)
         report.write_text("\n".join([

@@ -36,7 +36,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 import time
 from pathlib import Path
 
@@ -50,9 +49,10 @@ from drake_cassie.crosscheck.mujoco_cassie import (CrosscheckError, MujocoCassie
                                                    load_mjcf, motor_effort_limits)
 from drake_cassie.experiments.evaluate_walking import random_command_schedule, settled_windows
 from drake_cassie.experiments.walking_runs import (WalkingRun, build_walking_simulation,
-                                                   make_actor_factory)
+                                                   log_walking, make_actor_factory)
 from drake_cassie.policy.checkpoint import check_plant_time_step, plant_pd_gains
-from drake_cassie.robot.fall_detection import FallCriteria, FallDetected
+from drake_cassie.records import write_json_atomic
+from drake_cassie.robot.fall_detection import FallCriteria
 
 COMMAND_HOLD = 4.0  # s each command is held
 LOG_PERIOD = 0.01  # s, run_walking's
@@ -211,28 +211,11 @@ def _figures(simulator: str, run: WalkingRun, times, contacts: ContactEvents,
 def run_drake(loop, times, log_period: float = LOG_PERIOD) -> tuple[WalkingRun, ContactEvents]:
     """Advance a closed loop of ``build_walking_simulation`` as ``run_walking`` does, counting
     leg-leg contacts after every plant step."""
-    simulator, fall_monitor, schedule = loop.simulator, loop.monitor, loop.schedule
     cassie = loop.actuated.cassie
-    monitor = _DrakeMonitor(fall_monitor, cassie)
-    simulator.set_monitor(monitor)
-    outputs_context = cassie.outputs.GetMyContextFromRoot(simulator.get_mutable_context())
-    log_t, log_u, log_y, log_p = [], [], [], []
-    duration = float(np.asarray(times, dtype=float)[-1])
-    start = time.perf_counter()
-    try:
-        for t in np.arange(log_period, duration + 1e-9, log_period):
-            fall_monitor.advance(simulator, t)
-            log_t.append(t)
-            log_u.append(schedule.value(t).ravel())
-            log_y.append(cassie.measured_outputs.Eval(outputs_context).copy())
-            log_p.append(cassie.pose_world.Eval(outputs_context).copy())
-    except FallDetected:
-        pass
-    wall = time.perf_counter() - start
-    run = WalkingRun(loop.actuated.actor.get_name(), np.array(log_t),
-                     np.array(log_u).reshape(-1, 4), np.array(log_y).reshape(-1, 4),
-                     np.array(log_p).reshape(-1, 3), duration, fall_monitor.fall_time,
-                     fall_monitor.reason, wall)
+    monitor = _DrakeMonitor(loop.monitor, cassie)
+    loop.simulator.set_monitor(monitor)
+    run = log_walking(loop, loop.actuated.actor.get_name(),
+                      float(np.asarray(times, dtype=float)[-1]), log_period)
     return run, monitor.contacts
 
 
@@ -394,13 +377,6 @@ def actor_sha256(actor: str) -> str | None:
     return file_sha256(path) if path.is_file() else None
 
 
-def _atomic_write_json(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1, allow_nan=True))
-    os.replace(tmp, path)
-
-
 def load_record(path: Path, settings: dict) -> dict | None:
     """A stored sequence record, None if there is none; CrosscheckError if it is another run's."""
     if not path.is_file():
@@ -457,5 +433,5 @@ def run_sequence(job: SequenceJob) -> dict:
     record["format"] = list(RECORD_FORMAT)
     record["leg_contact_counting"] = LEG_CONTACT_COUNTING
     if path:
-        _atomic_write_json(path, record)
+        write_json_atomic(path, record)
     return record

@@ -479,23 +479,28 @@ def format_solver_table(rows) -> str:
     return "\n".join(lines)
 
 
+def draw_map(axes, scenario, safety_buffer: float) -> None:
+    """Obstacles (with their robot-radius + buffer clearance, dashed) and arch footprints."""
+    from matplotlib.patches import Circle, Polygon
+    for obstacle in scenario.obstacles:
+        axes.add_patch(Circle(obstacle.center, obstacle.radius, color="0.4"))
+        axes.add_patch(Circle(obstacle.center,
+                              obstacle.radius + scenario.robot_radius + safety_buffer,
+                              fill=False, linestyle="--", color="0.5", linewidth=0.8))
+    for arch in scenario.arches:
+        axes.add_patch(Polygon(arch.corners_W(), closed=True, color="tab:orange", alpha=0.3,
+                               label=f"arch '{arch.name}' (z < {arch.max_walking_height} m)"))
+
+
 def plot_runs(scenario, summaries, logs_list, filename: Path, safety_buffer: float) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Polygon
 
     figure = plt.figure(figsize=(14, 10))
     grid = figure.add_gridspec(3, 2, height_ratios=[1.4, 1, 1])
     ax_path = figure.add_subplot(grid[0, :])
-    for obstacle in scenario.obstacles:
-        ax_path.add_patch(Circle(obstacle.center, obstacle.radius, color="0.4"))
-        ax_path.add_patch(Circle(obstacle.center,
-                                 obstacle.radius + scenario.robot_radius + safety_buffer,
-                                 fill=False, linestyle="--", color="0.5", linewidth=0.8))
-    for arch in scenario.arches:
-        ax_path.add_patch(Polygon(arch.corners_W(), closed=True, color="tab:orange", alpha=0.3,
-                                  label=f"arch (z < {arch.max_walking_height} m)"))
+    draw_map(ax_path, scenario, safety_buffer)
     colors = plt.cm.viridis(np.linspace(0.0, 0.9, max(len(summaries), 1)))
     for summary, logs, color in zip(summaries, logs_list, colors):
         pose = logs["pose_world"]
@@ -598,17 +603,9 @@ def plot_closed_loop_paths(scenario, runs, filename: Path, safety_buffer: float)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Polygon
 
     figure, axes = plt.subplots(figsize=(12, 5.5))
-    for obstacle in scenario.obstacles:
-        axes.add_patch(Circle(obstacle.center, obstacle.radius, color="0.4"))
-        axes.add_patch(Circle(obstacle.center,
-                              obstacle.radius + scenario.robot_radius + safety_buffer,
-                              fill=False, linestyle="--", color="0.5", linewidth=0.8))
-    for arch in scenario.arches:
-        axes.add_patch(Polygon(arch.corners_W(), closed=True, color="tab:orange", alpha=0.3,
-                               label=f"arch '{arch.name}' (z < {arch.max_walking_height} m)"))
+    draw_map(axes, scenario, safety_buffer)
     def label_of(record):
         limits = record.get("command_limits", "box")
         limits = "" if limits == "box" else f", {limits} limits"

@@ -201,16 +201,25 @@ def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
     """
     loop = build_walking_simulation(actor_spec, times, commands, push=push, meshcat=meshcat,
                                     start=start, leg_contact=leg_contact)
-    simulator, monitor, schedule, visualizer = (loop.simulator, loop.monitor, loop.schedule,
-                                                loop.visualizer)
+    if loop.visualizer is not None:
+        loop.visualizer.StartRecording()
+    run = log_walking(loop, actor_spec, float(np.asarray(times, dtype=float)[-1]), log_period)
+    if loop.visualizer is not None:
+        loop.visualizer.StopRecording()
+        loop.visualizer.PublishRecording()
+    return run
+
+
+def log_walking(loop: WalkingSimulation, actor: str, duration: float,
+                log_period: float = 0.01) -> WalkingRun:
+    """Advance ``loop`` to ``duration`` (s), logging command and outputs every ``log_period``;
+    a fall ends the run (its monitor, ``loop.monitor``, says when and why)."""
+    simulator, monitor, schedule = loop.simulator, loop.monitor, loop.schedule
     cassie = loop.actuated.cassie
     outputs_context = cassie.outputs.GetMyContextFromRoot(simulator.get_mutable_context())
     measured_port, pose_port = cassie.measured_outputs, cassie.pose_world
     log_t, log_u, log_y, log_p = [], [], [], []
-    if visualizer is not None:
-        visualizer.StartRecording()
     start = time.perf_counter()
-    duration = float(np.asarray(times, dtype=float)[-1])
     try:
         for t in np.arange(log_period, duration + 1e-9, log_period):
             monitor.advance(simulator, t)
@@ -221,9 +230,6 @@ def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
     except FallDetected:
         pass  # the run keeps what was simulated before the fall
     wall = time.perf_counter() - start
-    if visualizer is not None:
-        visualizer.StopRecording()
-        visualizer.PublishRecording()
-    return WalkingRun(actor_spec, np.array(log_t), np.array(log_u).reshape(-1, 4),
+    return WalkingRun(actor, np.array(log_t), np.array(log_u).reshape(-1, 4),
                       np.array(log_y).reshape(-1, 4), np.array(log_p).reshape(-1, 3),
                       duration, monitor.fall_time, monitor.reason, wall)

@@ -43,6 +43,7 @@ from pydrake.systems.framework import DiagramBuilder
 from tqdm import tqdm
 
 from drake_cassie import names
+from drake_cassie.records import write_json_atomic
 from drake_cassie.learning.config import (COSINE_FINAL_SHARE, TrainingConfig, config_from_dict,
                                           config_to_dict)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
@@ -116,10 +117,7 @@ class RunPaths:
         return self.root / "checkpoints"
 
 
-def _write_json(path: Path, data) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
+_write_json = write_json_atomic  # the name refit and ship import
 
 
 def rollout_tasks(config: TrainingConfig, iteration: int,

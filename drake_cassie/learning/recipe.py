@@ -30,6 +30,7 @@ from pydrake.common.yaml import yaml_load_typed
 
 from drake_cassie.learning.config import TrainingConfig
 from drake_cassie.paths import POLICIES_DIR, REPOSITORY_ROOT
+from drake_cassie.records import write_json_atomic
 
 STAGES = ("dagger", "refits", "ship")
 
@@ -129,9 +130,7 @@ class RecipeProgress:
 
     def finish(self, stage: str, record) -> None:
         self.records[stage] = record
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        tmp.write_text(json.dumps(self.records, indent=1))
-        tmp.replace(self.path)
+        write_json_atomic(self.path, self.records)
 
 
 def run_recipe(recipe: TrainingRecipe, *, stages=STAGES, progress: bool = True,
