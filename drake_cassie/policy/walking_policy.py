@@ -34,9 +34,11 @@ system).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import os
+from typing import Callable
 
 import numpy as np
 import torch
@@ -54,6 +56,28 @@ from drake_cassie.policy.observation import (HEADING_SPEED_INDEX, PAIR_SIZE,
                                              tracking_integral_step, wrap_angle)
 
 _log = logging.getLogger(__name__)
+
+
+@dataclasses.dataclass(frozen=True)
+class PolicyTick:
+    """One policy tick's observation and the bookkeeping its update commits.
+
+    ``observation`` is the raw flat observation, ``encoder_history`` the
+    (L, 44) pairs a CNN encoder reads (newest first); ``command`` the
+    (shaped, clipped) command observed; ``heading`` (rad) the reference
+    heading; ``tracking_integral`` [I_v, I_w] or None; ``state`` the tick's
+    state features; ``history`` the buffer before this tick; ``ticks`` the
+    ticks before this one.
+    """
+
+    observation: np.ndarray
+    encoder_history: np.ndarray
+    command: np.ndarray
+    heading: float
+    tracking_integral: np.ndarray | None
+    state: np.ndarray
+    history: np.ndarray
+    ticks: int
 
 
 def policy_command_box(spec) -> np.ndarray:
@@ -87,11 +111,17 @@ class WalkingPolicy(LeafSystem):
       model: the policy (see :func:`~drake_cassie.policy.checkpoint.load_policy`).
       check_plant_gains: raise CheckpointError if the plant's PD gains differ
         from those the policy was trained with.
+      action_source: if given, ``action_source(tick) -> targets`` (10, rad)
+        chooses each tick's targets from its :class:`PolicyTick` in place of
+        the network (a reinforcement-learning actor that explores); the
+        observation, history and state bookkeeping stay the policy's.
     """
 
     def __init__(self, plant: MultibodyPlant, model: PolicyModel, *,
-                 check_plant_gains: bool = True):
+                 check_plant_gains: bool = True,
+                 action_source: Callable[[PolicyTick], np.ndarray] | None = None):
         super().__init__()
+        self._action_source = action_source
         spec = model.spec
         self._model = model
         self._network = model.network.eval()
@@ -184,7 +214,12 @@ class WalkingPolicy(LeafSystem):
                              *self.command_box[i])
         return clipped
 
-    def _update(self, context, discrete_state):
+    def observe(self, context: Context) -> PolicyTick:
+        """What the tick at this context's time observes (nothing is changed).
+
+        The periodic update calls it and then acts on it (its state input
+        then holds the plant state after the plant's own step at this time).
+        """
         command = self._command_port.Eval(context)
         if not math.isfinite(command.sum()):  # any NaN or inf makes the sum non-finite
             raise ValueError(f"WalkingPolicy: command is not finite: {command}")
@@ -203,7 +238,6 @@ class WalkingPolicy(LeafSystem):
             shaped = (command_at_rest(self._features.pelvis_height(x)) if ticks == 0 else
                       context.get_discrete_state(self._shaped_command_index).get_value())
             command = slew_limit_step(shaped, command, self._slew_limits, self.policy_period)
-            discrete_state.get_mutable_vector(self._shaped_command_index).SetFromVector(command)
         heading = limit_heading(heading + self.policy_period * command[3], yaw,
                                 self._heading_error_limit)
         heading_error = np.array([wrap_angle(yaw - heading)])
@@ -214,20 +248,34 @@ class WalkingPolicy(LeafSystem):
                 context.get_discrete_state(self._integral_index).get_value(),
                 command, state[HEADING_SPEED_INDEX], self._features.yaw_rate(x),
                 self.policy_period, self._tracking_integrals)
-            discrete_state.get_mutable_vector(self._integral_index).SetFromVector(integral)
         clock = gait_clock(context.get_time(), self._gait_period)
         observation = flat_observation(command, heading_error, clock, state, history,
                                        self._history_length, integral)
-        targets = self.infer(observation, history[:self._encoder_length])
-        if not math.isfinite(targets.sum()):
-            raise ValueError(f"WalkingPolicy: the network returned non-finite targets {targets} "
-                             f"at t = {context.get_time():.3f} s")
+        return PolicyTick(observation, history[:self._encoder_length], command, heading,
+                          integral, state, history, ticks)
+
+    def _update(self, context, discrete_state):
+        tick = self.observe(context)
+        if self._action_source is None:
+            targets = self.infer(tick.observation, tick.encoder_history)
+        else:
+            targets = np.asarray(self._action_source(tick), dtype=float)
+        if targets.shape != (len(self._nominal),) or not math.isfinite(targets.sum()):
+            raise ValueError(f"WalkingPolicy: the actor returned targets {targets} at "
+                             f"t = {context.get_time():.3f} s; expected "
+                             f"{len(self._nominal)} finite values (rad)")
+        if self._slew_limits is not None:
+            discrete_state.get_mutable_vector(self._shaped_command_index).SetFromVector(
+                tick.command)
+        if tick.tracking_integral is not None:
+            discrete_state.get_mutable_vector(self._integral_index).SetFromVector(
+                tick.tracking_integral)
         discrete_state.get_mutable_vector(self._targets_index).SetFromVector(targets)
-        discrete_state.get_mutable_vector(self._heading_index).SetAtIndex(0, heading)
-        discrete_state.get_mutable_vector(self._ticks_index).SetAtIndex(0, ticks + 1.0)
+        discrete_state.get_mutable_vector(self._heading_index).SetAtIndex(0, tick.heading)
+        discrete_state.get_mutable_vector(self._ticks_index).SetAtIndex(0, tick.ticks + 1.0)
         if self._buffer_length > 0:
             discrete_state.get_mutable_vector(self._history_index).SetFromVector(
-                push_history(history, state, targets).ravel())
+                push_history(tick.history, tick.state, targets).ravel())
 
 
 def policy_actor(policy: PolicyModel | str | os.PathLike, **kwargs):

@@ -80,6 +80,12 @@ class FallMonitor:
                     return f"{self._body_of_geometry[g]} touched the ground"
         return None
 
+    def reset(self) -> None:
+        """Forget a detected fall (for a simulator whose context is reset to a new start)."""
+        self.fall_time = None
+        self.reason = None
+        self._next_check_time = 0.0
+
     def advance(self, simulator, t: float) -> None:
         """``simulator.AdvanceTo(t)``; raises FallDetected (time, reason) on a fall."""
         try:
