@@ -56,9 +56,11 @@ def chirp_window(chirp) -> float:
     return min(10.0, chirp.duration / 5.0)
 
 
-def channel_excitations() -> list[ChannelExcitation]:
-    return [ChannelExcitation(name, float(nominal), tuple(span)) for name, nominal, span in
-            zip(names.COMMAND_CHANNELS, NOMINAL_COMMAND, AMPLITUDE_RANGES)]
+def channel_excitations(nominal=NOMINAL_COMMAND,
+                        amplitude_ranges=AMPLITUDE_RANGES) -> list[ChannelExcitation]:
+    """One ChannelExcitation per command channel: ``nominal`` (4,) and spans about it."""
+    return [ChannelExcitation(name, float(value), tuple(span)) for name, value, span in
+            zip(names.COMMAND_CHANNELS, nominal, amplitude_ranges)]
 
 
 def schedule_for(duration: float) -> CompositeSchedule:
@@ -67,13 +69,20 @@ def schedule_for(duration: float) -> CompositeSchedule:
                              chirp_duration=0.2 * duration)
 
 
-def excitation_commands(channel: int, duration: float, seed: int):
-    """Command times (s) and values (K x 4): lead-in at nominal, then the composite."""
+def excitation_commands(channel: int, duration: float, seed: int, *,
+                        nominal=NOMINAL_COMMAND, amplitude_ranges=AMPLITUDE_RANGES):
+    """Command times (s) and values (K x 4): lead-in at nominal, then the composite.
+
+    ``nominal`` (4,) [m/s, m/s, m, rad/s] and ``amplitude_ranges`` (4 spans
+    about it) default to the project's NOMINAL_COMMAND and AMPLITUDE_RANGES.
+    """
+    nominal = np.asarray(nominal, dtype=float)
     excitation = multichannel_composite_excitation(
-        COMMAND_RATE_HZ, channel_excitations(), rng=np.random.default_rng([seed, channel]),
+        COMMAND_RATE_HZ, channel_excitations(nominal, amplitude_ranges),
+        rng=np.random.default_rng([seed, channel]),
         excited=[names.COMMAND_CHANNELS[channel]], schedule=schedule_for(duration))
     times = np.concatenate([[0.0], LEAD_IN + excitation.timepts])
-    values = np.vstack([NOMINAL_COMMAND, excitation.values])
+    values = np.vstack([nominal, excitation.values])
     times = np.append(times, times[-1] + 1.0 / COMMAND_RATE_HZ)
     values = np.vstack([values, values[-1]])
     return times, values, excitation.chirp
@@ -102,8 +111,13 @@ class ChannelIdentification:
 
 
 def identify_channel(run: WalkingRun, channel: int, duration: float, seed: int,
-                     *, max_poles: int = 5) -> ChannelIdentification:
-    _, _, chirp = excitation_commands(channel, duration, seed)
+                     *, max_poles: int = 5, nominal=NOMINAL_COMMAND,
+                     amplitude_ranges=AMPLITUDE_RANGES,
+                     log_period: float = LOG_PERIOD) -> ChannelIdentification:
+    """Order selection and fit figures of one channel's composite run (see the module
+    docstring); ``nominal`` and ``amplitude_ranges`` are those the run was excited with."""
+    _, _, chirp = excitation_commands(channel, duration, seed, nominal=nominal,
+                                      amplitude_ranges=amplitude_ranges)
     # A fall's last seconds are not walking: leave them out of the fit.
     end = run.fell_at - FALL_MARGIN if run.fell_at is not None else run.time[-1]
     mask = (run.time >= FIT_START) & (run.time <= end)
@@ -114,9 +128,9 @@ def identify_channel(run: WalkingRun, channel: int, duration: float, seed: int,
         t, u, y, max_poles=max_poles,
         input_name=names.COMMAND_CHANNELS[channel], output_name=names.OUTPUT_CHANNELS[channel],
         provenance={"actor": run.actor, "excitation": "composite steps/ramps/chirp",
-                    "duration_s": duration, "seed": seed, "log_rate_hz": 1.0 / LOG_PERIOD,
-                    "nominal_command": NOMINAL_COMMAND.tolist(),
-                    "amplitude_range": list(AMPLITUDE_RANGES[channel]),
+                    "duration_s": duration, "seed": seed, "log_rate_hz": 1.0 / log_period,
+                    "nominal_command": np.asarray(nominal, dtype=float).tolist(),
+                    "amplitude_range": list(amplitude_ranges[channel]),
                     "fell_at": run.fell_at})
     model = selection.chosen.model
     offset = model.provenance.get("output_offset", 0.0)

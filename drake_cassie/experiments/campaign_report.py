@@ -1,0 +1,260 @@
+"""The campaign's Markdown report, written from its ``analysis.json`` files only.
+
+    python -m drake_cassie.experiments.campaign_report results/campaign/*/analysis.json
+        [--output diagrams/campaign/report.md]
+
+(``drake-cassie campaign`` writes it at the end of a campaign.) One
+section per actor and nominal command: the identified transfer functions
+and their structure, fit % on the identification record and on the
+validation records, the cutoff from the chirps, the decoupling table; then
+a table across actors (fit %, cutoff, stable / minimum phase per channel)
+to compare e.g. training stages. Every number is read from the files; a
+figure the records could not support reads "n/c" with its reason listed
+below the table.
+"""
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from drake_cassie import names
+from drake_cassie.paths import DIAGRAMS_DIR
+
+DEFAULT_REPORT_FILE = DIAGRAMS_DIR / "campaign" / "report.md"
+NOT_COMPUTED_CELL = "n/c"
+
+
+def _number(value, digits: int = 2) -> str:
+    return NOT_COMPUTED_CELL if value is None else f"{value:.{digits}f}"
+
+
+def _yes_no(value) -> str:
+    return NOT_COMPUTED_CELL if value is None else ("yes" if value else "no")
+
+
+def _roots(values) -> str:
+    if not values:
+        return "none"
+    return ", ".join(f"{re:.3g}" if abs(im) < 1e-12 else f"{re:.3g}{im:+.3g}j"
+                     for re, im in values)
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    return (["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            + ["| " + " | ".join(row) + " |" for row in rows] + [""])
+
+
+class _Notes:
+    """Reasons for "n/c" cells, listed under the table they belong to."""
+
+    def __init__(self):
+        self.lines: list[str] = []
+
+    def cell(self, figures: dict, text: str, where: str) -> str:
+        if figures.get("status") == "ok":
+            return text
+        self.lines.append(f"- {where}: {figures.get('reason', 'not computed')}")
+        return NOT_COMPUTED_CELL
+
+    def flush(self) -> list[str]:
+        lines, self.lines = self.lines + ([""] if self.lines else []), []
+        return lines
+
+
+def _identification_section(nominal: dict, notes: _Notes) -> list[str]:
+    rows = []
+    for channel in nominal["channels"]:
+        figures = channel["identification"]
+        where = f"{channel['channel']} identification"
+        if figures["status"] != "ok":
+            rows.append([channel["channel"], notes.cell(figures, "", where)]
+                        + [NOT_COMPUTED_CELL] * 11)
+            continue
+        structure, fits = figures["structure"], figures["fit_percent"]
+        cutoff = figures["composite_chirp_cutoff_hz"]
+        cutoff_cell = _number(cutoff) if cutoff is not None else (
+            f"{NOT_COMPUTED_CELL} ({figures['composite_chirp_cutoff_note']})"
+            if figures["composite_chirp_cutoff_note"] else NOT_COMPUTED_CELL)
+        rows.append([channel["channel"],
+                     "no" if figures["fell_at"] is None else f"{figures['fell_at']:.1f} s",
+                     f"`{structure['transfer_function']}`", _roots(structure["poles"]),
+                     _roots(structure["zeros"]), _number(structure["dc_gain"], 3),
+                     _number(structure["bandwidth_hz"], 3), _yes_no(structure["is_stable"]),
+                     _yes_no(structure["is_minimum_phase"]), _number(fits["raw"]),
+                     _number(fits["lowpassed"]), _number(fits["stride_averaged"]), cutoff_cell])
+    header = ["channel", "fell", "G(s)", "poles (rad/s)", "zeros (rad/s)", "DC gain",
+              "bandwidth (Hz)", "stable", "min. phase", "fit %", "5 Hz LP fit %",
+              "stride fit %", "cutoff on its chirp (Hz)"]
+    return (["**Identification** (composite record; free-run fit %)", ""]
+            + _table(header, rows) + notes.flush())
+
+
+def _validation_section(nominal: dict, notes: _Notes, horizon: int) -> list[str]:
+    rows = []
+    for channel in nominal["channels"]:
+        for kind, study in channel["validation"].items():
+            for record in study["records"]:
+                where = f"{channel['channel']} {kind} seed {record['seed']}"
+                if record["status"] != "ok":
+                    rows.append([channel["channel"], kind, str(record["seed"]),
+                                 notes.cell(record, "", where)] + [NOT_COMPUTED_CELL] * 3)
+                    continue
+                fits = record["fit_percent"]
+                rows.append([channel["channel"], kind, str(record["seed"]),
+                             _number(fits["raw"]), _number(fits["lowpassed"]),
+                             _number(fits["stride_averaged"]),
+                             _number(record["k_step_fit_percent"])])
+    header = ["channel", "record", "seed", "fit %", "5 Hz LP fit %", "stride fit %",
+              f"{horizon}-step-ahead fit %"]
+    return (["**Validation** (fresh records never fitted)", ""] + _table(header, rows)
+            + notes.flush())
+
+
+def _chirp_section(nominal: dict, notes: _Notes) -> list[str]:
+    rows, frequencies = [], None
+    for channel in nominal["channels"]:
+        summary = channel["chirps"]["summary"]
+        where = f"{channel['channel']} chirps"
+        for record in channel["chirps"]["per_seed"]:
+            if record["status"] != "ok":
+                notes.lines.append(f"- {channel['channel']} chirp seed {record['seed']}: "
+                                   f"{record['reason']}")
+        if summary["status"] != "ok":
+            rows.append([channel["channel"], notes.cell(summary, "", where), NOT_COMPUTED_CELL,
+                         NOT_COMPUTED_CELL])
+            continue
+        frequencies = frequencies or summary["frequency_hz"]
+        mean, std = summary["cutoff_hz_mean"], summary["cutoff_hz_std"]
+        cutoff = (f"{mean:.2f} ± {std:.2f}" if mean is not None else "none within the sweep")
+        curve = ", ".join(f"{m:.0f}" if m is not None else NOT_COMPUTED_CELL
+                          for m in summary["fit_percent_mean"])
+        rows.append([channel["channel"], cutoff,
+                     f"{summary['seeds_scored']} ({summary['seeds_without_cutoff']} without)",
+                     curve])
+    band = (f" at window centres {', '.join(f'{f:.2f}' for f in frequencies)} Hz"
+            if frequencies else "")
+    header = ["channel", "cutoff (Hz, mean ± std)", "seeds scored (no cutoff)",
+              f"mean window fit %{band}"]
+    return (["**Fit versus frequency** (chirps, 5 Hz LP)", ""] + _table(header, rows)
+            + notes.flush())
+
+
+def _decoupling_section(nominal: dict) -> list[str]:
+    table = nominal["decoupling"]
+    channels = table["channel_names"]
+    rows = []
+    for i, name in enumerate(channels):
+        cells = []
+        for j in range(len(channels)):
+            whole, before = table["fit_percent"][i][j], table["fit_percent_before_cutoff"][i][j]
+            cells.append(f"{_number(whole)} ({_number(before)}*)")
+        rows.append([name] + cells)
+    header = ["fitted \\ extra chirp"] + [f"{c} chirp" for c in channels]
+    notes = [f"- ({i}, {j}) {channels[int(i)]} / {channels[int(j)]}: {reason}"
+             for key, reason in sorted(table["not_computed"].items())
+             for i, j in [key.split(",")]]
+    scoring = "5 Hz low-passed" if table["lowpassed"] else "raw"
+    return ([f"**Decoupling** (row: model fitted on its chirp alone; column: extra chirp "
+             f"while scoring; diagonal: the fit itself; * before the sweep reaches "
+             f"{table['cutoff_hz']:g} Hz; chirp seed {table['seed']}, {scoring} outputs)", ""]
+            + _table(header, rows) + notes + ([""] if notes else []))
+
+
+def _actor_section(data: dict) -> list[str]:
+    horizon = data["config"]["validation"]["prediction_horizon_steps"]
+    lines = [f"## {data['actor_name']}", "", f"Actor `{data['actor']}`; records in "
+             f"`{data['records']}` ({data['simulations']['tasks']} simulations, "
+             f"{len(data['simulations']['missing'])} missing).", ""]
+    notes = _Notes()
+    for nominal in data["nominals"]:
+        command = ", ".join(f"{v:g}" for v in nominal["command"])
+        lines += [f"### Nominal `{nominal['name']}`: [{command}] (m/s, m/s, m, rad/s)", ""]
+        lines += _identification_section(nominal, notes)
+        lines += _validation_section(nominal, notes, horizon)
+        lines += _chirp_section(nominal, notes)
+        lines += _decoupling_section(nominal)
+    return lines
+
+
+def _cross_actor_section(analyses: Sequence[dict]) -> list[str]:
+    lines = ["## Across actors", "",
+             "Per channel, then actor: fit % on the identification record (raw / 5 Hz LP / "
+             "stride-averaged), mean validation fit % on steps, cutoff from the chirps "
+             "(mean over seeds), stable and minimum phase.", ""]
+    nominal_names = []
+    for data in analyses:
+        nominal_names += [n["name"] for n in data["nominals"] if n["name"] not in nominal_names]
+    header = ["channel", "actor", "fit %", "5 Hz LP fit %", "stride fit %",
+              "validation fit % (steps)", "cutoff (Hz)", "stable", "min. phase"]
+    for nominal_name in nominal_names:
+        rows = []
+        for c, channel_name in enumerate(names.OUTPUT_CHANNELS):
+            for data in analyses:
+                nominal = next((n for n in data["nominals"] if n["name"] == nominal_name), None)
+                if nominal is None:
+                    continue
+                channel = nominal["channels"][c]
+                identified = channel["identification"]
+                if identified["status"] != "ok":
+                    rows.append([channel_name, data["actor_name"]]
+                                + [NOT_COMPUTED_CELL] * (len(header) - 2))
+                    continue
+                fits, structure = identified["fit_percent"], identified["structure"]
+                steps = channel["validation"].get("steps", {}).get("mean", {})
+                summary = channel["chirps"]["summary"]
+                cutoff = (summary.get("cutoff_hz_mean") if summary["status"] == "ok" else None)
+                rows.append([channel_name, data["actor_name"], _number(fits["raw"]),
+                             _number(fits["lowpassed"]), _number(fits["stride_averaged"]),
+                             _number(steps.get("raw")), _number(cutoff),
+                             _yes_no(structure["is_stable"]),
+                             _yes_no(structure["is_minimum_phase"])])
+        lines += [f"### Nominal `{nominal_name}`", ""] + _table(header, rows)
+    return lines
+
+
+def format_report(analyses: Sequence[dict], sources: Sequence[str] = ()) -> str:
+    """The Markdown report of the analysis records (``campaign.analyze_actor``'s)."""
+    lines = ["# System-identification campaign", ""]
+    if sources:
+        lines += ["Generated from " + ", ".join(f"`{s}`" for s in sources) + ".", ""]
+    if analyses:
+        definitions = analyses[0]["definitions"]
+        lines += [f"Units: {', '.join(f'{k} {v}' for k, v in analyses[0]['units'].items())}; "
+                  "poles and zeros in rad/s; frequencies in Hz. "
+                  f"Fit % = {definitions['fit_percent']}; LP: {definitions['lowpassed']}; "
+                  f"stride: {definitions['stride_averaged']}; k-step: {definitions['k_step']}; "
+                  f"cutoff: {definitions['cutoff_hz']}. "
+                  f"{NOT_COMPUTED_CELL} = not computed (reason listed).", ""]
+    lines += _cross_actor_section(analyses)
+    for data in analyses:
+        lines += _actor_section(data)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def write_report(analysis_files: Sequence[Path], output: Path) -> Path:
+    """Read the analysis files, write the report to ``output``; returns its path."""
+    analyses = [json.loads(Path(f).read_text()) for f in analysis_files]
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    output.write_text(format_report(analyses, [str(f) for f in analysis_files]))
+    return output
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="campaign_report", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("analysis_files", type=Path, nargs="+")
+    parser.add_argument("--output", type=Path, default=DEFAULT_REPORT_FILE)
+    args = parser.parse_args(argv)
+    missing = [str(f) for f in args.analysis_files if not f.is_file()]
+    if missing:
+        print(f"campaign_report: error: analysis files {missing} do not exist", file=sys.stderr)
+        return 2
+    print(f"wrote {write_report(args.analysis_files, args.output)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
