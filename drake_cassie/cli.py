@@ -8,8 +8,10 @@ Verbs:
   navigation-margin  the DCBF margin measured from a walker's navigation drift
   identify         identify the closed loop of a walking actor (transfer functions)
   compare          validate a walker's identified surrogate against Cassie on fresh commands
+  campaign         the system-identification campaign over several actors (models/campaigns/*.yaml)
   train            run a training recipe (models/recipes/<policy>.yaml): DAgger, refits, ship
   train-policy     one behaviour cloning + DAgger run from command-line flags
+  finetune         PPO fine-tuning of a walking policy on its reward (models/recipes/*_ppo.yaml)
   export-diagrams  write diagrams/*.dot and *.svg
   crosscheck       the same actor in MuJoCo (Agility's Cassie MJCF) and in Drake, side by side
   replay           a Meshcat HTML replay of Cassie walking under an actor
@@ -32,8 +34,10 @@ VERBS = {
     "navigation-margin": "drake_cassie.experiments.navigation_margin",
     "identify": "drake_cassie.experiments.identify",
     "compare": "drake_cassie.experiments.compare",
+    "campaign": "drake_cassie.experiments.campaign",
     "train": "drake_cassie.learning.recipe",
     "train-policy": "drake_cassie.learning.train",
+    "finetune": "drake_cassie.learning.ppo",
     "export-diagrams": "drake_cassie.experiments.export_diagrams",
     "crosscheck": "drake_cassie.experiments.crosscheck",
     "replay": "drake_cassie.experiments.replay",
