@@ -2,7 +2,8 @@
 
     drake-cassie campaign --actor <spec> [--actor <spec> ...]
         [--config models/campaigns/paper.yaml] [--engine local|ray] [--address <ray address>]
-        [--workers 2] [--results results/campaign] [--report diagrams/campaign/report.md]
+        [--nominal project|paper ...] [--workers 2] [--results results/campaign]
+        [--report diagrams/campaign/report.md]
 
 Actors are Cassie walker specs (:mod:`drake_cassie.walkers`): ``expert``,
 ``expert:{json overrides}``, ``policy:<checkpoint>``. Several actors (e.g.
@@ -39,8 +40,8 @@ and channel; :mod:`.campaign_report` turns them into Markdown):
   zero-phase low-pass of the measured output (``lowpassed``, the paper's
   scoring of vy and yaw rate), and ``stride_averaged``: measured and
   predicted outputs averaged over consecutive ``stride_period`` s (one
-  sample per step), then scored, which takes the oscillation at the
-  stepping rate out of the score; the linearity cutoff on the composite's
+  sample per stride, a left and a right step), then scored, which takes
+  the oscillation at the stepping rate out of the score; the linearity cutoff on the composite's
   chirp.
 * validation: the same three fit % of the identified model on each fresh
   record, and the paper's test: fit % of the k-step-ahead prediction
