@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -188,7 +189,7 @@ def write_plots(identified: list[ChannelIdentification], stem: str, directory: P
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
+    parser = argparse.ArgumentParser(prog="drake-cassie identify", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--actor", default="expert")
     parser.add_argument("--duration", type=float, default=500.0,
@@ -201,6 +202,18 @@ def main(argv=None) -> int:
                         help="model JSON (default models/identified/<actor>.json)")
     parser.add_argument("--plots", type=Path, default=DIAGRAMS_DIR / "identification")
     args = parser.parse_args(argv)
+    from drake_cassie import walkers
+    if not (math.isfinite(args.duration) and args.duration >= 50.0):
+        parser.error(f"--duration must be a finite number of seconds >= 50 (the composite's "
+                     f"20 % chirp needs 10 s); received {args.duration}")
+    if args.workers < 1:
+        parser.error(f"--workers must be >= 1; received {args.workers}")
+    if not 1 <= args.max_poles <= 8:
+        parser.error(f"--max-poles must lie in [1, 8]; received {args.max_poles}")
+    try:
+        walkers.make_actor_factory(args.actor)
+    except walkers.WalkerSpecError as error:
+        parser.error(f"--actor: {error}")
     from drake_cassie.policy.checkpoint import checkpoint_stem  # torch only when identifying
     tag = args.actor.split(":", 1)[0] if args.actor.startswith("expert") else \
         checkpoint_stem(args.actor.split(":", 1)[-1]).name

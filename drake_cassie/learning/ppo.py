@@ -344,7 +344,7 @@ def main(argv=None) -> int:
     try:
         config = load_ppo_config(args.recipe)
     except (FileNotFoundError, ValueError, RuntimeError) as error:
-        print(f"error: {error}", file=sys.stderr)
+        print(f"drake-cassie finetune: error: {error}", file=sys.stderr)
         return 2
     run = PpoRun(config)
     try:

@@ -13,6 +13,16 @@ from drake_cassie import cli
     (["evaluate-walking", "--push-forces", "-5", "--episodes", "0"], "--push-forces must be"),
     (["train", "no_such_recipe.yaml"], "does not exist"),
     (["crosscheck", "--mjcf", "no_such_file.xml"], "no_such_file.xml"),
+    (["identify", "--duration", "-3"], "--duration must be"),
+    (["identify", "--actor", "nonsense"], "Unknown walker kind 'nonsense'"),
+    (["replay", "--actor", "policy:no/such/checkpoint"], "no/such/checkpoint"),
+    (["replay", "--duration", "0"], "--duration must be a positive"),
+    (["navigate", "--max-time", "-5"], "--max-time must be a positive"),
+    (["navigate", "--runs", "0"], "--runs must be >= 1"),
+    (["navigate", "--scenario", "no_such_scenario.yaml"], "does not exist"),
+    (["campaign", "--engine", "spark", "--actor", "expert"], "Unknown engine 'spark'"),
+    (["campaign", "--actor", "expert", "--nominal", "moon"], "--nominal 'moon'"),
+    (["finetune", "no_such_recipe.yaml"], "does not exist"),
 ], ids=lambda value: "_".join(value) if isinstance(value, list) else None)
 def test_bad_arguments_get_one_line(argv, message, capsys):
     """The verb exits non-zero and its error line names the value."""
