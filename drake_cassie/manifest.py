@@ -33,7 +33,10 @@ MADE_BY = (
                               "holds the run"),
     ("policies/mlp_walking_undertrained*", "iteration 1 of an early MLP DAgger run (a training "
                                            "stage for cross-policy identification)"),
+    ("recipes/*_ppo.yaml", "hand-written PPO fine-tuning recipe (drake-cassie finetune <file>)"),
     ("recipes/*.yaml", "hand-written training recipe (drake-cassie train <file>)"),
+    ("campaigns/*.yaml", "hand-written identification campaign (drake-cassie campaign "
+                         "--config <file>)"),
     ("scenarios/*.yaml", "hand-written navigation scenario"),
 )
 
