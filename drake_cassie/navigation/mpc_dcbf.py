@@ -55,7 +55,7 @@ import time
 from dataclasses import field
 
 import numpy as np
-import scipy.linalg
+import scipy.signal
 import scipy.sparse
 
 from pydrake.solvers import (ClarabelSolver, IpoptSolver, MathematicalProgram, OsqpSolver,
@@ -228,15 +228,10 @@ class PredictionModel:
         else:
             Bc[:n, :] = B
         Ac[self.yaw_index, :n] = C[3]
-        # ZOH through the matrix exponential of [[A, B], [0, 0]].
-        block = np.zeros((ns + 4, ns + 4))
-        block[:ns, :ns] = Ac * time_step
-        block[:ns, ns:] = Bc * time_step
-        expm = scipy.linalg.expm(block)
-        self.Ad = expm[:ns, :ns]
-        self.Bd = expm[:ns, ns:]
         self.C = np.zeros((4, ns))
         self.C[:, :n] = C
+        self.Ad, self.Bd, _, _, _ = scipy.signal.cont2discrete(
+            (Ac, Bc, self.C, np.zeros((4, 4))), time_step, method="zoh")
         self.time_step = time_step
         self._A, self._B = A, B
 

@@ -82,6 +82,9 @@ def steady_state_kalman_gain(model: IdentifiedMimoModel, config: "KalmanFilterCo
     if np.any(Dd != 0.0):
         raise ValueError("the Kalman filter needs strictly proper channels (D = 0)")
     W, V = kalman_noise_covariances(model, config)
+    # Drake's DiscreteTimeSteadyStateKalmanFilter(Ad, Cd, W, V) returns only the
+    # predictor gain L = Ad M (it agrees to 2e-12, measured); the filtered
+    # estimate needs M and P, so P comes from scipy's Riccati solver.
     P = scipy.linalg.solve_discrete_are(Ad.T, Cd.T, W, V)
     M = P @ Cd.T @ np.linalg.inv(Cd @ P @ Cd.T + V)
     return Ad, Bd, Cd, M, P

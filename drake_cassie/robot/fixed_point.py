@@ -13,10 +13,13 @@ ground, pelvis y = 0, both soles flat on the ground (sole contact spheres
 touching z = 0) with their centres at world x = 0, the whole-body centre of
 mass above them, neither horizontal force nor yaw moment at the feet, and
 the same load and pitch moment on both feet (the two-foot stance is
-statically indeterminate). The 47 equations in 45 unknowns (consistent,
-of rank 45) (18 joint angles, pelvis x, 10 torques,
-4 rod tensions, 2 foot wrenches) are solved by Gauss-Newton with
-minimum-norm steps; the result satisfies every equation to ~1e-10.
+statically indeterminate). The 47 equations in 45 unknowns (18 joint
+angles, pelvis x, 10 torques, 4 rod tensions, 2 foot wrenches) are
+consistent but of rank 44: an internal squeeze (the hip-roll motors pushing
+the legs apart, held by opposite foot roll moments) costs nothing. They are
+solved by Gauss-Newton with minimum-norm steps, which from the squeeze-free
+first guess add none (hip-roll torques mirror to 0.04 N*m; tested); the
+result satisfies every equation to ~1e-10.
 """
 
 from __future__ import annotations
@@ -206,6 +209,10 @@ def SolveStandingFixedPoint(plant: MultibodyPlant, pelvis_height: float, *,
     W0 = z[problem.nj + 1 + problem.nu + problem.nl:].reshape(2, 6)
     W0[:, 5] = 0.5 * weight / problem.FORCE_SCALE
     norm = np.inf
+    # Kept instead of scipy.optimize.least_squares: measured at 0.80-1.02 m, its
+    # "lm" and "trf" reach |r| ~ 1e-16 and the same joint angles (1e-12 rad) but
+    # drift along the squeeze to motor torques 90-2900 N*m away, in 0.3-2.6 s
+    # against 0.15 s here.
     for _ in range(max_iterations):
         r, J = problem.jacobian(z)
         norm = np.max(np.abs(r))

@@ -33,7 +33,10 @@ def foh_discretize(A, B, C, D, dt: float):
     """First-order-hold (triangle-hold) discretisation, as scipy's ``cont2discrete(..., 'foh')``.
 
     Exact when the input is linear between samples. One matrix exponential of
-    the augmented (n + 2m) matrix.
+    the augmented (n + 2m) matrix, the same as scipy's (agreement to 1e-11 is
+    tested); by hand only so that it goes through :func:`_expm`. A far-unstable
+    system (exponential beyond the float range) gives non-finite matrices,
+    silently.
     """
     n, m = B.shape
     if n == 0:
@@ -46,8 +49,9 @@ def foh_discretize(A, B, C, D, dt: float):
     phi = exponential[:n, :n]
     gamma1 = exponential[:n, n:n + m]
     gamma2 = exponential[:n, n + m:]
-    Bd = gamma1 - gamma2 + phi @ gamma2
-    Dd = D + C @ gamma2
+    with np.errstate(over="ignore", invalid="ignore"):
+        Bd = gamma1 - gamma2 + phi @ gamma2
+        Dd = D + C @ gamma2
     return phi, Bd, C, Dd
 
 
@@ -73,8 +77,10 @@ class DiscreteLti:
             c_row, d_value = self.Cd[row:row + 1], self.Dd[row:row + 1, :1]
             zeros = _pencil_zeros(self.Ad, self.Bd, c_row, d_value)
             z0 = _evaluation_point(self.poles, zeros)
-            response = (c_row @ np.linalg.solve(z0 * identity - self.Ad, self.Bd) + d_value)[0, 0]
-            gain = response * np.prod(z0 - self.poles) / np.prod(z0 - zeros)
+            # A far-unstable candidate's gain overflows: that row outputs zero, silently.
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                response = (c_row @ np.linalg.solve(z0 * identity - self.Ad, self.Bd) + d_value)[0, 0]
+                gain = response * np.prod(z0 - self.poles) / np.prod(z0 - zeros)
             if not np.isfinite(gain) or abs(gain) == 0.0:
                 self._sections.append((None, 0))
                 continue
@@ -126,7 +132,8 @@ class DiscreteLti:
             else:
                 outputs[:, row] = response
             if u0 != 0.0:
-                outputs[:, row] += gains[row] * u0
+                with np.errstate(over="ignore", invalid="ignore"):   # a diverging free run
+                    outputs[:, row] += gains[row] * u0
         return outputs
 
 
@@ -166,20 +173,32 @@ def derivative_filter_bank(denominator, dt: float) -> DiscreteLti:
 
 
 def _expm(matrix: np.ndarray) -> np.ndarray:
-    """Matrix exponential of a small matrix: Taylor series with scaling and squaring.
+    """Matrix exponential of a small matrix: balancing, Taylor series, scaling and squaring.
 
-    Pure NumPy on tiny arrays. ``scipy.linalg.expm`` is as accurate, but
-    its BLAS calls wake OpenBLAS's thread pool, which on a small shared
-    machine costs up to a millisecond per call; this is called for every
-    filter the fit builds. The series is truncated at order 16 after scaling
-    the 1-norm below 0.25 (remainder < 0.25^17 / 17! ~ 1e-25 relative).
-    An exponential beyond the float range (a far-unstable candidate met
-    during a structure search) comes back non-finite, silently: the fit
-    scores such a candidate as no fit.
+    Kept instead of ``scipy.linalg.expm`` for speed, measured on the 2-core
+    machine with a background job: with pydrake loaded (as in every fit),
+    scipy's expm costs 5-8 ms per 8 x 8 call (its LAPACK calls wait on
+    OpenBLAS threads; 15-30 us with OPENBLAS_NUM_THREADS=1) against ~0.1 ms
+    here, and ``select_order`` on a 100 s, 2 kHz record takes 44 s, not 8 s.
+
+    The matrix is first balanced (LAPACK ``gebal`` through
+    ``scipy.linalg.matrix_balance``; a power-of-2 diagonal similarity, so
+    exact): a companion matrix's 1-norm is far above its spectral radius, and
+    the squarings that norm asks for lose up to 2e-9 relative accuracy
+    (4e-14 once balanced, against a 40-digit reference; tested). The series
+    is truncated at order 16 after scaling the norm below 0.25 (remainder
+    < 0.25^17 / 17! ~ 1e-25 relative). An exponential beyond the float range
+    (a far-unstable candidate met during a structure search) comes back
+    non-finite, silently: the fit scores such a candidate as no fit.
     """
-    norm = float(np.max(np.sum(np.abs(matrix), axis=1))) if matrix.size else 0.0
+    if matrix.size == 0:
+        return np.eye(matrix.shape[0])
+    if not np.all(np.isfinite(matrix)):
+        return np.full(matrix.shape, np.nan)
+    balanced, (scale, _) = scipy.linalg.matrix_balance(matrix, permute=False, separate=True)
+    norm = float(np.max(np.sum(np.abs(balanced), axis=1)))
     squarings = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
-    scaled = matrix / (2.0 ** squarings)
+    scaled = balanced / (2.0 ** squarings)
     term = np.eye(matrix.shape[0])
     result = term.copy()
     for order in range(1, 17):
@@ -188,7 +207,7 @@ def _expm(matrix: np.ndarray) -> np.ndarray:
     with np.errstate(over="ignore", invalid="ignore"):
         for _ in range(squarings):
             result = result @ result
-    return result
+        return result * (scale[:, None] / scale[None, :])
 
 
 def _pencil_zeros(Ad, Bd, c_row, d_value) -> np.ndarray:

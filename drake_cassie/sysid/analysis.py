@@ -68,6 +68,8 @@ def summarize_model(model: IdentifiedTransferFunction) -> ModelSummary:
     """Poles, zeros, damping, stability, minimum phase, DC gain and bandwidth of a model."""
     poles = model.poles
     natural = np.abs(poles)
+    # zeta = -Re(p) / |p|, as python-control's damp(); kept by hand: scipy and
+    # Drake have no such routine and python-control is not a core dependency.
     with np.errstate(divide="ignore", invalid="ignore"):
         damping = np.where(natural > 0.0, -poles.real / natural, -1.0)
     return ModelSummary(poles=poles, zeros=model.zeros, natural_frequencies_rad_s=natural,
@@ -81,6 +83,12 @@ def bandwidth(model: IdentifiedTransferFunction) -> float:
 
     NaN if the DC gain is zero or infinite, or the magnitude never falls that
     far below 1e4 x the fastest pole or zero.
+
+    Kept by hand: scipy and Drake have no bandwidth routine. python-control's
+    ``bandwidth`` (not a core dependency) runs the same search at the level
+    10^(-3/20) |G(0)| rather than |G(0)| / sqrt(2); at that level this one
+    returns its documented values (0.99762834511 rad/s for 1/(s+1)) to 1e-11
+    relative, measured.
     """
     dc = model.dc_gain
     if not np.isfinite(dc) or dc == 0.0:

@@ -18,6 +18,7 @@ import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
+import scipy.signal
 
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
@@ -219,14 +220,17 @@ def linear_chirp(timepts, *, amplitude: float, nominal: float = 0.0,
     By default the sweep runs from ``timepts[0]`` to ``timepts[-1]``; pass
     ``chirp`` to place it explicitly (samples outside it hold the end values).
     The signal starts at ``nominal`` with zero phase, so it joins a preceding
-    constant without a jump.
+    constant without a jump. The sweep is ``scipy.signal.chirp(method="linear")``
+    with ``phi=-90`` degrees (cos(phase - 90 deg) = sin(phase)).
     """
     timepts = _check_timepts(timepts)
     if chirp is None:
         chirp = ChirpSpec(start_time=float(timepts[0]), duration=float(timepts[-1] - timepts[0]),
                           start_frequency_hz=start_frequency_hz, end_frequency_hz=end_frequency_hz)
-    clipped = np.clip(timepts, chirp.start_time, chirp.end_time)
-    return nominal + amplitude * np.sin(chirp.phase(clipped))
+    since_start = np.clip(timepts, chirp.start_time, chirp.end_time) - chirp.start_time
+    sweep = scipy.signal.chirp(since_start, f0=chirp.start_frequency_hz, t1=chirp.duration,
+                               f1=chirp.end_frequency_hz, method="linear", phi=-90.0)
+    return nominal + amplitude * sweep
 
 
 # ----- composites ------------------------------------------------------------------

@@ -137,7 +137,13 @@ def k_step_ahead_prediction(model: IdentifiedTransferFunction, timepts, inputs, 
         return free_run
     residual = outputs - free_run
     if measurement_noise_variance is None:
-        measurement_noise_variance = max(0.5 * float(np.var(np.diff(residual))), 1e-14)
+        with np.errstate(over="ignore", invalid="ignore"):     # a diverging free run
+            white_level = 0.5 * float(np.var(np.diff(residual)))
+        if not np.isfinite(white_level):
+            raise ValueError("k-step prediction: the model's free run does not stay finite on "
+                             "this record (far-unstable model), so the noise level cannot be "
+                             "estimated; pass measurement_noise_variance and disturbance_variance")
+        measurement_noise_variance = max(white_level, 1e-14)
     if disturbance_variance is None:
         disturbance_variance = measurement_noise_variance
     if model.num_poles == 0:

@@ -100,8 +100,10 @@ def hankel_singular_values(model: IdentifiedTransferFunction) -> np.ndarray:
     """Hankel singular values of a stable continuous-time model, largest first.
 
     sqrt(eig(Wc Wo)) with the controllability and observability Gramians from
-    ``scipy.linalg.solve_continuous_lyapunov``. Returns NaNs (one per pole)
-    for a model that is not asymptotically stable: the Gramians do not exist.
+    ``scipy.linalg.solve_continuous_lyapunov`` (python-control's ``hsvd``,
+    not a core dependency, returns the same quantity). Returns NaNs (one per
+    pole) for a model that is not asymptotically stable: the Gramians do not
+    exist.
     """
     if model.num_poles == 0:
         return np.zeros(0)
@@ -204,6 +206,7 @@ def select_order(timepts, inputs, outputs, *, max_poles: int = 5, min_poles: int
 
 
 def _well_damped(model: IdentifiedTransferFunction, min_damping_ratio: float) -> bool:
+    # Damping -Re(p) / |p| as in analysis.summarize_model (no scipy / Drake routine).
     poles = model.poles
     magnitude = np.abs(poles)
     damping = np.where(magnitude > 0.0, -poles.real / np.where(magnitude > 0.0, magnitude, 1.0), 1.0)

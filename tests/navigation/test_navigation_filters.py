@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.estimators import DiscreteTimeSteadyStateKalmanFilter
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize, LogVectorOutput, Sine
 
@@ -13,7 +14,9 @@ from drake_cassie.navigation.command_filter import (PAPER_COMMAND_CUTOFF_FREQUEN
                                                     AddCommandFilter, MakeCommandFilter,
                                                     low_pass_time_constant)
 from drake_cassie.navigation.state_estimator import (KalmanFilterConfig,
-                                                     MakeSurrogateKalmanFilter, steady_state_of)
+                                                     MakeSurrogateKalmanFilter,
+                                                     kalman_noise_covariances,
+                                                     steady_state_kalman_gain, steady_state_of)
 from drake_cassie.surrogate.walker import AddSurrogateWalker
 from drake_cassie.sysid.model import load_paper_cnn_model
 
@@ -51,6 +54,15 @@ def test_command_filter_attenuates_a_corner_frequency_sine_by_3_db():
     steady = log.data()[:, log.sample_times() > 6.0]
     amplitude = 0.5 * (steady.max(axis=1) - steady.min(axis=1))
     np.testing.assert_allclose(amplitude, 1.0 / math.sqrt(2.0), rtol=0.01)
+
+
+def test_kalman_gain_matches_drakes_steady_state_kalman_filter():
+    """The measurement-update gain M gives Drake's predictor gain L = Ad M to 1e-9."""
+    model, config = load_paper_cnn_model(), KalmanFilterConfig()
+    Ad, _, Cd, M, _ = steady_state_kalman_gain(model, config)
+    W, V = kalman_noise_covariances(model, config)
+    L = DiscreteTimeSteadyStateKalmanFilter(Ad, Cd, W, V)
+    np.testing.assert_allclose(Ad @ M, L, rtol=0.0, atol=1e-9 * np.max(np.abs(L)))
 
 
 def test_kalman_filter_converges_on_noisy_surrogate_data():

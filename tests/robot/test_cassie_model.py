@@ -124,6 +124,16 @@ def test_fixed_point_balances_and_closes_loops(cassie, height):
     assert np.all(np.abs(fp.motor_torques) < limits)
 
 
+@pytest.mark.parametrize("height", [0.8, 1.02], ids=lambda h: f"{h}m")
+def test_fixed_point_adds_no_hip_roll_squeeze(cassie, height):
+    """The rank-deficient statics are solved without squeeze: hip-roll torques mirror within 0.1 N*m."""
+    fp = SolveStandingFixedPoint(cassie.plant, height)
+    left, right = (names.ACTUATORS.index(names.leg_name(side, "hip_roll_motor"))
+                   for side in names.SIDES)
+    assert abs(fp.motor_torques[left] + fp.motor_torques[right]) < 0.1
+    assert abs(fp.foot_wrenches[0, 0] + fp.foot_wrenches[1, 0]) < 0.1   # foot roll moments
+
+
 def test_non_positive_time_step_is_rejected():
     """A zero time step names the field in its error."""
     with pytest.raises(ValueError, match="time_step"):

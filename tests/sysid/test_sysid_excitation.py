@@ -40,6 +40,15 @@ def test_chirp_sweeps_linearly_from_start_to_end_frequency():
     assert spec.time_at_frequency(0.6) == pytest.approx(460.0)
 
 
+def test_chirp_is_the_sine_of_the_documented_phase():
+    """linear_chirp (scipy.signal.chirp, phi = -90 deg) is nominal + A sin(ChirpSpec.phase), to 1e-11 A."""
+    spec = ChirpSpec(start_time=5.0, duration=100.0, start_frequency_hz=0.2, end_frequency_hz=8.0)
+    t = uniform_timepts(110.0, 2000.0)
+    expected = 0.5 + 2.0 * np.sin(spec.phase(np.clip(t, spec.start_time, spec.end_time)))
+    np.testing.assert_allclose(linear_chirp(t, amplitude=2.0, nominal=0.5, chirp=spec), expected,
+                               rtol=0.0, atol=2.0 * 1e-11)
+
+
 def test_seeded_generator_reproduces_the_signal():
     """The same seed gives the same excitation; another seed a different one."""
     def draw(seed):

@@ -1,5 +1,7 @@
 """fit_transfer_function recovers known systems and rejects bad data clearly."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -85,6 +87,19 @@ def test_unstable_system_is_fitted_and_flagged():
                                                schedule_record.inputs[:4000],
                                                schedule_record.outputs[:4000], 1, 0)
     assert model.poles[0].real == pytest.approx(0.1, rel=0.05)
+    assert not diagnostics.is_stable and any("unstable" in w for w in diagnostics.warnings)
+
+
+def test_fit_that_ends_on_a_far_unstable_candidate_warns_nothing():
+    """A 4-pole, 1-zero fit of 2 Hz data ends far unstable (pole ~ +378 rad/s) and prints nothing."""
+    # Its free run overflows in the discretised model's gain; that used to print
+    # numpy's "overflow encountered in scalar multiply" from sysid/_lti.py.
+    record = make_record([9.0], [1.0, 0.3, 9.0], seed=2, noise_sigma=0.02, sample_rate_hz=2.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model, diagnostics = fit_transfer_function(record.timepts, record.inputs, record.outputs,
+                                                   4, 1)
+    assert np.max(model.poles.real) > 100.0
     assert not diagnostics.is_stable and any("unstable" in w for w in diagnostics.warnings)
 
 

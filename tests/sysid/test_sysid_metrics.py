@@ -1,6 +1,7 @@
 """fit %, free-run simulation, k-step-ahead prediction and low-pass."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -80,6 +81,20 @@ def test_k_step_prediction_of_the_true_model_on_clean_data_is_exact():
     predicted = k_step_ahead_prediction(tf([1.0, 3.0], [1.0, 2.0, 5.0]), record.timepts,
                                         record.inputs, record.outputs, 10)
     np.testing.assert_allclose(predicted, record.outputs, atol=1e-6)
+
+
+def test_k_step_prediction_of_a_far_unstable_model_says_why_without_a_warning():
+    """Overflowing free run: a ValueError names the cure, no RuntimeWarning; given noise levels, it runs."""
+    record = make_record([1.0], [1.0, 1.0], seed=8, noise_sigma=0.01)
+    far_unstable = tf([1.0], [1.0, -400.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="pass measurement_noise_variance"):
+            k_step_ahead_prediction(far_unstable, record.timepts, record.inputs, record.outputs, 5)
+        predicted = k_step_ahead_prediction(far_unstable, record.timepts, record.inputs,
+                                            record.outputs, 5, measurement_noise_variance=1e-4,
+                                            disturbance_variance=1e-4)
+    assert np.all(np.isfinite(predicted))
 
 
 def test_lowpass_keeps_slow_and_removes_fast_content():
