@@ -35,7 +35,7 @@ dagger:
       hidden_sizes: [512, 512]
     cassie:
       time_step: 0.002      # s, the training plant
-      leg_contact: true     # the final plant; the expert must walk on it first (README, Known limits)
+      leg_contact: false    # the expert falls on the leg-contact plant (README, Known limits)
       pd_gains:             # the expert's walking gains (walking_pd_gains)
         hip_roll: {kp: 500.0, kd: 20.0}
         hip_yaw: {kp: 500.0, kd: 20.0}

@@ -32,8 +32,10 @@ def test_budget_stops_before_an_iteration_that_would_overrun():
 
 
 def test_shipped_recipes_load_and_validate():
-    """Every committed recipe parses into the typed schema and passes validation."""
-    paths = sorted((MODELS_DIR / "recipes").glob("*.yaml"))
+    """Every committed imitation recipe parses into the typed schema and passes validation
+    (the PPO recipes, ``*_ppo.yaml``, are tests/learning/test_ppo.py's)."""
+    paths = sorted(p for p in (MODELS_DIR / "recipes").glob("*.yaml")
+                   if not p.stem.endswith("_ppo"))
     assert paths
     for path in paths:
         recipe = recipes.load_recipe(path)
