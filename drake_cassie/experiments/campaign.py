@@ -92,6 +92,7 @@ from drake_cassie.sysid.excitation import (ChannelExcitation, ChirpSpec, Excitat
                                            uniform_timepts)
 from drake_cassie.sysid.fitting import fit_transfer_function
 from drake_cassie.sysid.model import IdentifiedTransferFunction
+from drake_cassie.sysid.order_selection import select_order
 
 DEFAULT_CONFIG_FILE = paths.MODELS_DIR / "campaigns" / "paper.yaml"
 ANALYSIS_FORMAT = "drake_cassie.campaign_analysis"
@@ -849,6 +850,22 @@ def _decoupling(results: Path, tasks: Sequence[SimulationTask], nominal: str,
                             "seed": seed, "nominal": nominal,
                             "lowpassed_hz": LOWPASS_CUTOFF_HZ if config.decoupling.lowpass
                             else None})
+            if not model.is_stable:
+                # The composite's structure can be unstable on the chirp alone;
+                # choose the chirp's own structure by the same rule.
+                model = select_order(
+                    t, u, y, max_poles=config.identification.max_poles,
+                    input_name=names.COMMAND_CHANNELS[i], output_name=names.OUTPUT_CHANNELS[i],
+                    provenance={"experiment": f"chirp on {names.COMMAND_CHANNELS[i]} only",
+                                "seed": seed, "nominal": nominal,
+                                "structure": "selected on the chirp (the composite's is "
+                                             "unstable on it)",
+                                "lowpassed_hz": LOWPASS_CUTOFF_HZ if config.decoupling.lowpass
+                                else None}
+                ).chosen.model
+            if not model.is_stable:
+                raise NotComputed(f"every fit on the {names.OUTPUT_CHANNELS[i]} chirp is "
+                                  f"unstable")
         except (NotComputed, SysidDataError, FitFailedError, np.linalg.LinAlgError) as error:
             for j in range(size):
                 reasons[f"{i},{j}"] = f"no chirp model: {error}".splitlines()[0]
