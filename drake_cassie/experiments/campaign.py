@@ -79,12 +79,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
 
 from drake_cassie import names, paths, walkers
 from drake_cassie.experiments import identify
 from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
-from drake_cassie.records import write_json_atomic
+from drake_cassie.records import complex_list, json_value, load_typed_yaml, write_json_atomic
 from drake_cassie.sysid import analysis, metrics
 from drake_cassie.sysid.errors import FitFailedError, SysidDataError
 from drake_cassie.sysid.excitation import (ChannelExcitation, ChirpSpec, Excitation,
@@ -314,15 +313,7 @@ class CampaignConfig:
 
 def load_config(path) -> CampaignConfig:
     """The campaign in a YAML file (unknown keys are errors), validated."""
-    path = Path(path)
-    if not path.is_file():
-        raise CampaignError(f"campaign config {path} does not exist")
-    try:
-        config = yaml_load_typed(schema=CampaignConfig, filename=str(path))
-    except RuntimeError as error:
-        raise CampaignError(f"campaign config {path}: {error}") from None
-    config.validate()
-    return config
+    return load_typed_yaml(path, CampaignConfig, "campaign config", CampaignError)
 
 
 # ----- tasks: one simulated run each -------------------------------------------------
@@ -713,7 +704,7 @@ def structure_figures(model: IdentifiedTransferFunction) -> dict:
     summary = analysis.summarize_model(model)
     return {"transfer_function": str(model).split(": ", 1)[-1],
             "num_poles": model.num_poles, "num_zeros": model.num_zeros,
-            "poles": _complex_list(summary.poles), "zeros": _complex_list(summary.zeros),
+            "poles": complex_list(summary.poles), "zeros": complex_list(summary.zeros),
             "natural_frequencies_rad_s": summary.natural_frequencies_rad_s,
             "damping_ratios": summary.damping_ratios,
             "dc_gain": summary.dc_gain, "bandwidth_hz": summary.bandwidth_hz,
@@ -947,7 +938,7 @@ def analyze_actor(results: Path, actor: str, config: CampaignConfig,
     """The analysis record of one actor from its records (missing ones: not computed)."""
     directory = Path(results) / actor_name(actor)
     records = {t.id: record_exists(results, t) for t in tasks}
-    return _jsonable({
+    return json_value({
         "format": ANALYSIS_FORMAT, "version": ANALYSIS_VERSION,
         "actor": actor, "actor_name": actor_name(actor), "records": str(directory),
         "units": dict(zip(names.OUTPUT_CHANNELS, names.OUTPUT_UNITS)),
@@ -966,27 +957,6 @@ def analyze_actor(results: Path, actor: str, config: CampaignConfig,
                                                                  if not v)},
         "nominals": [analyze_nominal(results, nominal, tasks, config)
                      for nominal in config.nominals]})
-
-
-def _complex_list(values) -> list:
-    return [[float(v.real), float(v.imag)] for v in np.asarray(values, dtype=complex)]
-
-
-def _jsonable(value):
-    """Plain JSON types; NaN and inf become None (strict JSON)."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if np.isfinite(value) else None
-    return value
 
 
 # ----- the campaign --------------------------------------------------------------------

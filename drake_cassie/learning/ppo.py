@@ -34,11 +34,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
 
 from drake_cassie.learning.walking_env import REWARD_TERMS, CassieWalkingEnv, WalkingEnvConfig
 from drake_cassie.paths import REPOSITORY_ROOT
-from drake_cassie.records import write_json_atomic
+from drake_cassie.records import load_typed_yaml, write_json_atomic
 
 import torch  # after pydrake (Drake issue 12073)
 
@@ -95,12 +94,10 @@ class PpoConfig:
 
 
 def load_ppo_config(path) -> PpoConfig:
-    path = Path(path)
-    if not path.is_file():
+    """The PPO recipe in a YAML file (unknown keys are errors), validated."""
+    if not Path(path).is_file():
         raise FileNotFoundError(f"PPO recipe {path} does not exist")
-    config = yaml_load_typed(schema=PpoConfig, filename=str(path), defaults=PpoConfig())
-    config.validate()
-    return config
+    return load_typed_yaml(path, PpoConfig, "PPO recipe")
 
 
 def _make_env(config: WalkingEnvConfig, seed: int):
@@ -151,18 +148,14 @@ class PpoRun:
         from drake_cassie.policy.checkpoint import load_policy
 
         self.config = config
-        self.run_dir = REPOSITORY_ROOT / config.run_dir if not Path(config.run_dir).is_absolute() \
-            else Path(config.run_dir)
+        self.run_dir = REPOSITORY_ROOT / config.run_dir  # an absolute run_dir stays as it is
         self.run_dir.mkdir(parents=True, exist_ok=True)
         torch.set_num_threads(config.threads)
-        self.base = load_policy(REPOSITORY_ROOT / config.env.policy
-                                if not Path(config.env.policy).is_absolute()
-                                else config.env.policy)
+        policy_path = REPOSITORY_ROOT / config.env.policy
+        self.base = load_policy(policy_path)
         self.progress = self._read_progress()
         samples = self.progress["samples"]
-        env_config = dataclasses.replace(config.env, policy=str(
-            REPOSITORY_ROOT / config.env.policy) if not Path(config.env.policy).is_absolute()
-            else config.env.policy)
+        env_config = dataclasses.replace(config.env, policy=str(policy_path))
         makers = [_make_env(env_config, config.seed * 1_000_003 + samples + i)
                   for i in range(config.num_envs)]
         self.env = (SubprocVecEnv(makers, start_method="spawn") if config.num_envs > 1

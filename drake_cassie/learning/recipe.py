@@ -26,11 +26,10 @@ import time
 import typing
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
 
 from drake_cassie.learning.config import TrainingConfig
 from drake_cassie.paths import POLICIES_DIR, REPOSITORY_ROOT
-from drake_cassie.records import write_json_atomic
+from drake_cassie.records import load_typed_yaml, write_json_atomic
 
 STAGES = ("dagger", "refits", "ship")
 
@@ -102,15 +101,7 @@ class TrainingRecipe:
 
 def load_recipe(path: Path) -> TrainingRecipe:
     """The recipe in a YAML file (unknown keys are errors), validated."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"recipe {path} does not exist")
-    try:
-        recipe = yaml_load_typed(schema=TrainingRecipe, filename=str(path))
-    except RuntimeError as error:
-        raise ValueError(f"recipe {path}: {error}") from None
-    recipe.validate()
-    return recipe
+    return load_typed_yaml(path, TrainingRecipe, "recipe")
 
 
 def _resolve(path: str) -> Path:

@@ -29,6 +29,7 @@ import scipy.signal
 from pydrake.systems.primitives import LinearSystem
 
 from drake_cassie import paths
+from drake_cassie.records import complex_list, json_value
 
 PAPER_CNN_MODEL_FILE = paths.IDENTIFIED_MODELS_DIR / "paper_cnn_policy.json"
 """The paper's four CNN-policy transfer functions (Li et al., RSS 2022)."""
@@ -187,14 +188,14 @@ class IdentifiedTransferFunction:
             "numerator": [float(c) for c in self.numerator],
             "denominator": [float(c) for c in self.denominator],
             "fit_percent": self.fit_percent,
-            "provenance": _jsonable(self.provenance),
+            "provenance": json_value(self.provenance),
             # Derived figures, for a human reading the file; ignored on load.
             "summary": {
                 "num_poles": self.num_poles,
                 "num_zeros": self.num_zeros,
-                "poles": _complex_list(self.poles),
-                "zeros": _complex_list(self.zeros),
-                "dc_gain": _finite_or_none(self.dc_gain),
+                "poles": complex_list(self.poles),
+                "zeros": complex_list(self.zeros),
+                "dc_gain": json_value(self.dc_gain),
                 "is_stable": self.is_stable,
                 "is_minimum_phase": self.is_minimum_phase,
             },
@@ -381,32 +382,6 @@ def _make_linear_system(state_space, time_period: float) -> LinearSystem:
         raise ValueError(f"time_period must be >= 0 s (0 = continuous); received {time_period}")
     A, B, C, D = _zoh(*state_space, time_period) if time_period > 0.0 else state_space
     return LinearSystem(A=A, B=B, C=C, D=D, time_period=float(time_period))
-
-
-def _complex_list(values: np.ndarray) -> list:
-    return [[float(v.real), float(v.imag)] for v in np.asarray(values, dtype=complex)]
-
-
-def _finite_or_none(value: float):
-    return float(value) if np.isfinite(value) else None
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        return float(value) if np.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, (np.bool_,)):
-        return bool(value)
-    if isinstance(value, complex):
-        return [value.real, value.imag]
-    return value
 
 
 def _poly_str(coefficients: np.ndarray) -> str:
