@@ -27,12 +27,19 @@ MADE_BY = (
     ("identified/paper_cnn_policy.json", "the paper's published transfer functions (Li et al., "
                                          "RSS 2022, eqs. 1-4)"),
     ("identified/*.json", "drake-cassie identify --actor <the walker it names>"),
-    ("policies/mlp_walking*", "DAgger from the walking expert on a 2 ms plant (excitation share "
-                              "0.5, seed 23) + two warm refits; its _training.json holds the run"),
-    ("policies/cnn_walking*", "CNN refit + DAgger from the walking expert; its _training.json "
-                              "holds the run"),
+    ("policies/mlp_walking_excitation*", "DAgger from the walking expert on a 2 ms plant with "
+                                         "half its windows the identification excitation "
+                                         "(seed 23) + two warm refits; its _training.json "
+                                         "holds the run"),
     ("policies/mlp_walking_undertrained*", "iteration 1 of an early MLP DAgger run (a training "
                                            "stage for cross-policy identification)"),
+    ("policies/stages/*", "a DAgger iteration or refit checkpoint of drake-cassie train "
+                          "models/recipes/mlp_walking.yaml (a training stage for cross-policy "
+                          "identification)"),
+    ("policies/mlp_walking*", "drake-cassie train models/recipes/mlp_walking.yaml; its "
+                              "_training.json holds the run"),
+    ("policies/cnn_walking*", "CNN refit + DAgger from the walking expert; its _training.json "
+                              "holds the run"),
     ("recipes/*_ppo.yaml", "hand-written PPO fine-tuning recipe (drake-cassie finetune <file>)"),
     ("recipes/*.yaml", "hand-written training recipe (drake-cassie train <file>)"),
     ("campaigns/*.yaml", "hand-written identification campaign (drake-cassie campaign "
@@ -54,8 +61,6 @@ def sha256(path: Path) -> str:
 
 def made_by(relative: str) -> str:
     matches = [text for pattern, text in MADE_BY if fnmatch(relative, pattern)]
-    if relative.startswith("policies/mlp_walking_undertrained"):
-        matches = [t for p, t in MADE_BY if p == "policies/mlp_walking_undertrained*"]
     if not matches:
         raise ValueError(f"models/{relative} has no entry in manifest.MADE_BY; add one")
     return matches[0]

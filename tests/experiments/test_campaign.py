@@ -210,6 +210,32 @@ def test_decoupling_shows_the_injected_coupling(campaign_run):
     assert before[yaw, vx] < before[yaw, yaw] - 10.0
 
 
+def test_an_unstable_chirp_fit_falls_back_to_the_chirps_own_structure(campaign_run):
+    """When the composite's structure fits the yaw-rate chirp unstably, the chirp gets its own
+    structure (chosen by the same rule) and the diagonal is still scored."""
+    real_fit = campaign.fit_transfer_function
+
+    def unstable_on_the_yaw_chirp(t, u, y, num_poles, num_zeros, **kwargs):
+        model, info = real_fit(t, u, y, num_poles, num_zeros, **kwargs)
+        if kwargs.get("output_name") == "yaw_rate" and "only" in str(kwargs.get("provenance")):
+            model = IdentifiedTransferFunction([1.0], [1.0, -0.5], model.input_name,
+                                               model.output_name)  # pole +0.5 rad/s
+        return model, info
+
+    tasks = campaign.campaign_tasks("expert", ci_config(), np.array(names.WALKING_COMMAND_BOX))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(campaign, "fit_transfer_function", unstable_on_the_yaw_chirp)
+        analysis = campaign.analyze_actor(campaign_run["results"], "expert", ci_config(), tasks)
+    table = _nominal(analysis)["decoupling"]
+    yaw = names.OUTPUT_CHANNELS.index("yaw_rate")
+    chirp_model = table["chirp_models"][yaw]
+    assert "selected on the chirp" in chirp_model["provenance"]["structure"]
+    assert np.all(np.roots(chirp_model["denominator"]).real < 0)
+    assert table["fit_percent"][yaw][yaw] > 90.0
+    vx = names.OUTPUT_CHANNELS.index("vx")  # a channel whose fit was left alone keeps it
+    assert "structure" not in table["chirp_models"][vx]["provenance"]
+
+
 def test_a_fall_at_the_paper_nominal_is_recorded_not_raised(campaign_run):
     """The fake falls at z = 0.98 m: every figure there reads 'not computed' with the fall."""
     for channel in names.OUTPUT_CHANNELS:
