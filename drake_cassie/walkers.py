@@ -227,6 +227,24 @@ def walker_command_box(config: WalkerConfig) -> np.ndarray:
     return np.array(names.WALKING_COMMAND_BOX, dtype=float)
 
 
+def walker_sha256(config: WalkerConfig | str) -> str:
+    """A checksum of what the walker runs (for run records): the policy's weights file, the
+    identified model file, or the expert's controller config with its overrides."""
+    import hashlib
+    config = parse_walker_spec(config, check=False)
+    if isinstance(config, PolicyWalkerConfig):
+        from drake_cassie.policy.checkpoint import checkpoint_stem
+        stem = checkpoint_stem(config.checkpoint)
+        data = stem.with_name(stem.name + ".pt").read_bytes()
+    elif isinstance(config, SurrogateWalkerConfig):
+        data = Path(config.model).read_bytes()
+    else:
+        from drake_cassie.control.walking import WalkingControllerConfig
+        expert = dataclasses.asdict(WalkingControllerConfig(**config.overrides))
+        data = json.dumps(expert, sort_keys=True, default=str).encode()
+    return hashlib.sha256(data).hexdigest()
+
+
 def walker_name(config: WalkerConfig) -> str:
     """A short file-name-safe label: "expert", the checkpoint stem, or the model stem."""
     config = parse_walker_spec(config, check=False)

@@ -83,7 +83,8 @@ import numpy as np
 from drake_cassie import names, paths, walkers
 from drake_cassie.experiments import identify
 from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
-from drake_cassie.records import complex_list, json_value, load_typed_yaml, write_json_atomic
+from drake_cassie.records import (complex_list, json_value, load_typed_yaml, run_finished,
+                                  write_json_atomic)
 from drake_cassie.sysid import analysis, metrics
 from drake_cassie.sysid.errors import FitFailedError, SysidDataError
 from drake_cassie.sysid.excitation import (ChannelExcitation, ChirpSpec, Excitation,
@@ -542,8 +543,7 @@ def record_stem(results: Path, task: SimulationTask) -> Path:
 
 def record_exists(results: Path, task: SimulationTask) -> bool:
     """True once the task's record is complete (its .json is written last)."""
-    stem = record_stem(results, task)
-    return all(stem.with_name(stem.name + suffix).is_file() for suffix in (".npz", ".json"))
+    return run_finished(record_stem(results, task))
 
 
 def simulate_and_save(job) -> tuple[str, str | None]:
@@ -551,7 +551,8 @@ def simulate_and_save(job) -> tuple[str, str | None]:
     task, stem, simulate = job
     try:
         times, commands, _ = task.commands()
-        simulate(task.actor, times, commands, log_period=task.log_period).save(stem)
+        simulate(task.actor, times, commands, log_period=task.log_period).save(
+            stem, seed=task.seed, config=dataclasses.asdict(task))
     except Exception as error:  # noqa: BLE001 -- one failed run must not cost the others
         return task.id, f"{type(error).__name__}: {error}".splitlines()[0]
     return task.id, None

@@ -68,7 +68,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_cassie import names, paths, walkers
+from drake_cassie import names, paths, records, walkers
 from drake_cassie.experiments import identify
 from drake_cassie.experiments.walking_runs import parallel_map
 from drake_cassie.sysid import metrics
@@ -187,22 +187,23 @@ class SideBySideRun:
               "wall_time")
 
     def save(self, stem: Path) -> None:
-        """``stem``.npz (arrays) then ``stem``.json (summary; its presence marks the run done)."""
-        stem = Path(stem)
-        stem.parent.mkdir(parents=True, exist_ok=True)
-        tmp = stem.with_name(stem.name + ".tmp.npz")
-        np.savez(tmp, **{name: getattr(self, name) for name in self.ARRAYS})
-        tmp.replace(stem.with_name(stem.name + ".npz"))
-        summary = {name: getattr(self, name) for name in self.FIELDS}
-        stem.with_name(stem.name + ".json").write_text(json.dumps(summary, indent=2))
+        """The run record ``stem``.npz / ``stem``.json (:func:`drake_cassie.records.write_run`)."""
+        sidecar = records.run_sidecar(
+            actor=self.actor, actor_sha256=walkers.walker_sha256(self.actor), seed=self.seed,
+            config={"experiment": "validation beside the surrogate", "model": self.model,
+                    "channel": self.channel, "duration": self.duration},
+            wall_time=self.wall_time,
+            outcome=("completed" if self.fell_at is None
+                     else f"fell at t = {self.fell_at:.2f} s: {self.fall_reason}"),
+            **{name: getattr(self, name) for name in self.FIELDS
+               if name not in ("actor", "seed", "wall_time")})
+        records.write_run(stem, {name: getattr(self, name) for name in self.ARRAYS}, sidecar)
 
     @classmethod
     def load(cls, stem: Path) -> "SideBySideRun":
-        stem = Path(stem)
-        with np.load(stem.with_name(stem.name + ".npz")) as arrays:
-            data = {name: arrays[name] for name in cls.ARRAYS}
-        summary = json.loads(stem.with_name(stem.name + ".json").read_text())
-        return cls(**{name: summary[name] for name in cls.FIELDS}, **data)
+        arrays, sidecar = records.read_run(stem)
+        return cls(**{name: sidecar[name] for name in cls.FIELDS},
+                   **{name: arrays[name] for name in cls.ARRAYS})
 
 
 def run_side_by_side(actor: str, model_file: str, channel: int, duration: float,
@@ -246,7 +247,7 @@ def run_side_by_side(actor: str, model_file: str, channel: int, duration: float,
 def _run_channel(job) -> str:
     actor, model_file, channel, duration, seed, stem = job
     stem = Path(stem)
-    if not stem.with_name(stem.name + ".json").exists():
+    if not records.run_finished(stem):
         run_side_by_side(actor, model_file, channel, duration, seed).save(stem)
     return str(stem)
 

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_cassie import names
+from drake_cassie import names, records
 from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
 
 COMMAND_BOX = np.array(names.WALKING_COMMAND_BOX)
@@ -100,12 +100,14 @@ def _episode(args) -> EpisodeResult:
     stem = Path(results_dir) / f"episode_{index:03d}"
     rng = np.random.default_rng([seed, index])
     times, commands = random_command_schedule(rng, duration)
-    if stem.with_name(stem.name + ".json").exists():
+    if records.run_finished(stem):
         run = WalkingRun.load(stem)
         check_stored_commands(run, times, commands, stem)
     else:
         run = run_walking(actor, times, commands, leg_contact=leg_contact)
-        run.save(stem)
+        run.save(stem, seed=seed, config={"experiment": "walking evaluation episode",
+                                          "episode": index, "duration": duration,
+                                          "leg_contact": leg_contact})
     return EpisodeResult(index, run.fell_at, run.fall_reason, *settled_windows(run, times),
                          run.real_time_factor)
 
@@ -194,7 +196,7 @@ PUSH_DURATION = 0.2  # s
 def _push_trial(args):
     actor, force, index, seed, results_dir = args
     stem = Path(results_dir) / f"push_{int(force)}N_{index:02d}"
-    if stem.with_name(stem.name + ".json").exists():
+    if records.run_finished(stem):
         return float(force), WalkingRun.load(stem).fell_at is None
     rng = np.random.default_rng([seed, 1000 + index])
     start = rng.uniform(3.0, 4.0)
@@ -204,7 +206,9 @@ def _push_trial(args):
     # Lateral in the robot's heading (it walks along +x from rest).
     run = run_walking(actor, times, commands, push=([0.0, side * force, 0.0], start,
                                                     PUSH_DURATION))
-    run.save(stem)
+    run.save(stem, seed=seed, config={"experiment": "lateral push", "force_N": float(force),
+                                      "trial": index, "start_s": float(start),
+                                      "duration_s": PUSH_DURATION})
     return float(force), run.fell_at is None
 
 

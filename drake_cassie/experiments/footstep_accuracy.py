@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_cassie import names
+from drake_cassie.records import write_json_atomic
 from drake_cassie.experiments.evaluate_walking import results_name
 from drake_cassie.experiments.walking_runs import parallel_map
 
@@ -105,10 +106,7 @@ def _job(args) -> dict:
     if path.exists():
         return json.loads(path.read_text())
     result = walk_fixed_command(actor, command, duration, settle)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(result))
-    tmp.replace(path)
+    write_json_atomic(path, result)
     return result
 
 

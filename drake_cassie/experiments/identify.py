@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_cassie import names
+from drake_cassie import names, records
 from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
 from drake_cassie.paths import DIAGRAMS_DIR, IDENTIFIED_MODELS_DIR
 from drake_cassie.sysid import analysis, metrics, plots
@@ -92,9 +92,12 @@ def excitation_commands(channel: int, duration: float, seed: int, *,
 def _run_channel(args) -> str:
     actor, channel, duration, seed, results_dir = args
     stem = Path(results_dir) / f"{names.OUTPUT_CHANNELS[channel]}"
-    if not stem.with_name(stem.name + ".json").exists():
+    if not records.run_finished(stem):
         times, commands, _ = excitation_commands(channel, duration, seed)
-        run_walking(actor, times, commands, log_period=LOG_PERIOD).save(stem)
+        run_walking(actor, times, commands, log_period=LOG_PERIOD).save(
+            stem, seed=seed, config={"experiment": "identification composite",
+                                     "channel": names.COMMAND_CHANNELS[channel],
+                                     "duration": duration, "log_period": LOG_PERIOD})
     return str(stem)
 
 

@@ -61,7 +61,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_cassie import __version__, paths, walkers
+from drake_cassie import paths, records, walkers
 from drake_cassie.navigation.diagram import (NavigationConfig, NavigationConfigError,
                                              MakeNavigationDiagram)
 from drake_cassie.navigation.mpc_dcbf import VALID_SOLVERS, MpcConfigError
@@ -136,7 +136,6 @@ def run_summary(run, pose, command, solver, seed, run_index) -> dict:
         "simulation_wall_time": run.simulation_wall_time,
         "real_time_factor": (run.final_time / run.simulation_wall_time
                              if run.simulation_wall_time > 0 else float("nan")),
-        "package_version": __version__,
     }
 
 
@@ -364,13 +363,11 @@ def run_or_load(scenario, setup: RunSetup, seed, run_index, results_dir: Path,
         setup.solver + _variant_label(setup))
     directory.mkdir(parents=True, exist_ok=True)
     stem = directory / f"seed{seed}_run{run_index}"
-    json_file, npz_file = stem.with_suffix(".json"), stem.with_suffix(".npz")
+    npz_file = stem.with_suffix(".npz")
     key = dict(setup.cache_key(), scenario=scenario.name)
-    if json_file.is_file() and npz_file.is_file() and not overwrite and html is None:
-        summary = json.loads(json_file.read_text())
+    if records.run_finished(stem) and not overwrite and html is None:
+        logs, summary = records.read_run(stem)
         if all(summary.get(k, CACHE_KEY_DEFAULTS.get(k)) == v for k, v in key.items()):
-            with np.load(npz_file) as data:
-                logs = {name: data[name] for name in data.files}
             return summary, logs, True
     pose, command, generator = random_initial_condition(seed, run_index, scenario)
     config = navigation_config(setup)
@@ -413,10 +410,12 @@ def run_or_load(scenario, setup: RunSetup, seed, run_index, results_dir: Path,
                    log_file=_repository_relative(npz_file))
     logs = {name: run.logs[name] for name in LOGGED_FOR_PLOT if name in run.logs}
     logs["wall_times_ms"] = run.wall_times * 1e3
-    np.savez_compressed(npz_file, **logs)
-    temporary = json_file.with_suffix(".json.tmp")
-    temporary.write_text(json.dumps(summary, indent=2) + "\n")
-    temporary.replace(json_file)
+    head = records.run_sidecar(
+        actor=walkers.walker_spec(setup.walker), actor_sha256=walkers.walker_sha256(setup.walker),
+        seed=summary.pop("seed"), config=key, wall_time=summary["simulation_wall_time"],
+        outcome=summary.pop("outcome"))
+    summary = {**head, **summary}
+    records.write_run(stem, logs, summary, compressed=True)
     return summary, logs, False
 
 
@@ -839,7 +838,7 @@ def main(argv=None):
             rows.append(summary)
             print(f"  {solver}: {'loaded' if cached else 'ran'} in "
                   f"{time.perf_counter() - start:.1f} s", flush=True)
-        print(f"\nSolver comparison, run 0 (same start and noise seed):")
+        print("\nSolver comparison, run 0 (same start and noise seed):")
         print(format_solver_table(rows))
 
     plot_runs(scenario, summaries, logs_list, plot_file, args.safety_buffer)

@@ -18,7 +18,6 @@ walker specs of :mod:`drake_cassie.walkers` (the one parser):
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from typing import Callable
 
@@ -31,7 +30,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_cassie import names, walkers
+from drake_cassie import names, records, walkers
 from drake_cassie.diagrams import AddActuatedCassie
 from drake_cassie.robot.cassie_plant import CassieConfig
 from drake_cassie.robot.fall_detection import FallDetected, FallMonitor
@@ -56,30 +55,26 @@ class WalkingRun:
         simulated = self.time[-1] if len(self.time) else 0.0
         return float(simulated / self.wall_time) if self.wall_time > 0 else float("nan")
 
-    def save(self, stem) -> None:
-        """``stem``.npz (arrays) and ``stem``.json (summary), written atomically."""
-        from pathlib import Path
-        stem = Path(stem)
-        stem.parent.mkdir(parents=True, exist_ok=True)
-        tmp = stem.with_name(stem.name + ".tmp.npz")
-        np.savez(tmp, time=self.time, command=self.command,
-                 measured_outputs=self.measured_outputs, pose_world=self.pose_world)
-        tmp.replace(stem.with_name(stem.name + ".npz"))
-        summary = {k: getattr(self, k) for k in ("actor", "duration", "fell_at",
-                                                 "fall_reason", "wall_time")}
-        summary["real_time_factor"] = self.real_time_factor
-        stem.with_name(stem.name + ".json").write_text(json.dumps(summary, indent=2))
+    ARRAYS = ("time", "command", "measured_outputs", "pose_world")
+
+    def save(self, stem, *, seed: int | None = None, config=None) -> None:
+        """The run record ``stem``.npz / ``stem``.json (:func:`drake_cassie.records.write_run`);
+        ``seed`` and ``config`` say what the run was asked to do."""
+        sidecar = records.run_sidecar(
+            actor=self.actor, actor_sha256=walkers.walker_sha256(self.actor), seed=seed,
+            config=config, wall_time=self.wall_time,
+            outcome=("completed" if self.fell_at is None
+                     else f"fell at t = {self.fell_at:.2f} s: {self.fall_reason}"),
+            duration=self.duration, fell_at=self.fell_at, fall_reason=self.fall_reason,
+            real_time_factor=self.real_time_factor)
+        records.write_run(stem, {name: getattr(self, name) for name in self.ARRAYS}, sidecar)
 
     @classmethod
     def load(cls, stem) -> "WalkingRun":
-        from pathlib import Path
-        stem = Path(stem)
-        arrays = np.load(stem.with_name(stem.name + ".npz"))
-        summary = json.loads(stem.with_name(stem.name + ".json").read_text())
-        summary.pop("real_time_factor", None)
-        return cls(time=arrays["time"], command=arrays["command"],
-                   measured_outputs=arrays["measured_outputs"],
-                   pose_world=arrays["pose_world"], **summary)
+        arrays, sidecar = records.read_run(stem)
+        return cls(**{name: arrays[name] for name in cls.ARRAYS},
+                   **{name: sidecar[name] for name in ("actor", "duration", "fell_at",
+                                                       "fall_reason", "wall_time")})
 
 
 def parallel_map(function, jobs, workers: int) -> list:

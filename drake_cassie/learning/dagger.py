@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,7 +42,7 @@ from pydrake.systems.framework import DiagramBuilder
 from tqdm import tqdm
 
 from drake_cassie import names
-from drake_cassie.records import write_json_atomic
+from drake_cassie.records import write_json_atomic, write_torch_atomic
 from drake_cassie.learning.config import (COSINE_FINAL_SHARE, TrainingConfig, config_from_dict,
                                           config_to_dict)
 from drake_cassie.learning.dataset import Dataset, TrainingArrays
@@ -369,10 +368,9 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
             save_policy(model, checkpoint)
             save_policy(model, paths.policy)
             state_path = paths.training_state(iteration)
-            tmp = state_path.with_name(state_path.name + ".tmp")
-            torch.save({"network": model.network.state_dict(),
-                        "optimizer": optimizer.state_dict(), "iteration": iteration}, tmp)
-            os.replace(tmp, state_path)
+            write_torch_atomic(state_path, {"network": model.network.state_dict(),
+                                            "optimizer": optimizer.state_dict(),
+                                            "iteration": iteration})
             records.append(_record(iteration, rollouts, dataset, loss, collection_wall,
                                    training_wall, checkpoint.relative_to(paths.root)))
             _write_json(paths.progress, {"completed_iterations": iteration + 1,

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,7 @@ import torch
 from drake_cassie.control.command_shaping import slew_limited_commands
 from drake_cassie.learning.rollout import RolloutData
 from drake_cassie.policy.checkpoint import PolicySpec
+from drake_cassie.records import write_npz_atomic
 from drake_cassie.policy.observation import (HEADING_SPEED_INDEX, Normalization,
                                              StateFeatureExtractor, flat_observation, gait_clock,
                                              gather_history, reference_headings,
@@ -139,12 +139,9 @@ class Dataset:
 
     def save(self, path: Path) -> None:
         """Write atomically (a temporary file renamed over ``path``)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
         arrays = {f"{k}_{i}": c[k] for i, c in enumerate(self._chunks) for k in ARRAYS}
         summaries = json.dumps([dataclasses.asdict(r) for r in self.rollouts])
-        np.savez(tmp, rollouts=np.array(summaries), **arrays)
-        os.replace(tmp, path)
+        write_npz_atomic(path, dict(rollouts=np.array(summaries), **arrays))
 
     @classmethod
     def load(cls, path: Path) -> "Dataset":

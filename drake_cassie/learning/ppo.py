@@ -37,7 +37,7 @@ import numpy as np
 
 from drake_cassie.learning.walking_env import REWARD_TERMS, CassieWalkingEnv, WalkingEnvConfig
 from drake_cassie.paths import REPOSITORY_ROOT
-from drake_cassie.records import load_typed_yaml, write_json_atomic
+from drake_cassie.records import load_typed_yaml, write_json_atomic, write_torch_atomic
 
 import torch  # after pydrake (Drake issue 12073)
 
@@ -196,10 +196,10 @@ class PpoRun:
 
     def _save_state(self) -> None:
         policy = self.model.policy
-        tmp = self.run_dir / "state.pt.tmp"
-        torch.save({"policy": policy.state_dict(), "optimizer": policy.optimizer.state_dict(),
-                    "torch_rng": torch.get_rng_state()}, tmp)
-        tmp.replace(self.run_dir / "state.pt")
+        write_torch_atomic(self.run_dir / "state.pt",
+                           {"policy": policy.state_dict(),
+                            "optimizer": policy.optimizer.state_dict(),
+                            "torch_rng": torch.get_rng_state()})
         write_json_atomic(self.run_dir / "progress.json", self.progress)
 
     def export(self, path) -> Path:
@@ -226,7 +226,6 @@ class PpoRun:
         """Train until ``total_samples`` (or ``max_wall_s`` of wall time this call)."""
         from stable_baselines3.common.callbacks import BaseCallback
 
-        run = self
         config = self.config
         terms_sum = {name: 0.0 for name in REWARD_TERMS}
         counters = {"steps": 0, "episodes": 0, "falls": 0, "return": 0.0}

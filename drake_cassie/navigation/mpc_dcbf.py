@@ -622,7 +622,7 @@ class MpcDcbfPlanner:
         """
         start = time.perf_counter()
         cfg, pred = self.config, self.prediction
-        N, dt = cfg.horizon_steps, cfg.time_step
+        N = cfg.horizon_steps
         s0 = np.asarray(s0, dtype=float)
         p0 = np.asarray(p0, dtype=float)
         reference = np.asarray(path_reference, dtype=float)

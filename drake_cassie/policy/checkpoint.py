@@ -29,6 +29,7 @@ import torch
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_cassie import names
+from drake_cassie.records import write_bytes_atomic, write_torch_atomic
 from drake_cassie.policy.networks import NetworkConfig, PolicyNetwork
 from drake_cassie.policy.observation import (ACTION_SIZE, Normalization, ObservationConfig,
                                              ObservationLayoutError, check_layout_description,
@@ -164,12 +165,6 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 def save_policy(model: PolicyModel, path: str | os.PathLike) -> Path:
     """Write ``<path>.pt`` and ``<path>.json`` (atomically); returns the sidecar's path."""
     weights_path, sidecar_path = _paths(path)
@@ -179,9 +174,7 @@ def save_policy(model: PolicyModel, path: str | os.PathLike) -> Path:
     for name, tensor in state.items():
         if not torch.all(torch.isfinite(tensor)):
             raise CheckpointError(f"refusing to save: weight '{name}' is not finite")
-    tmp = weights_path.with_name(weights_path.name + ".tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, weights_path)
+    write_torch_atomic(weights_path, state)
     sidecar = {
         "format": CHECKPOINT_FORMAT,
         "format_version": CHECKPOINT_FORMAT_VERSION,
@@ -199,7 +192,7 @@ def save_policy(model: PolicyModel, path: str | os.PathLike) -> Path:
         text = json.dumps(sidecar, indent=1, allow_nan=False)
     except ValueError as error:
         raise CheckpointError(f"refusing to save a non-finite value in the sidecar: {error}")
-    _atomic_write_bytes(sidecar_path, text.encode())
+    write_bytes_atomic(sidecar_path, text.encode())
     return sidecar_path
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_cassie import cli, names
+from drake_cassie import cli, names, records
 from drake_cassie.experiments import campaign, campaign_report
 from drake_cassie.experiments.campaign import (CampaignConfig, CampaignError, ChirpStudy,
                                                DecouplingStudy, IdentificationStudy,
@@ -260,13 +260,12 @@ def test_task_ids_are_stable_and_track_the_config():
 
 
 def _records(directory: Path) -> dict:
-    records = {}
+    stored = {}
     for stem in sorted(p.with_suffix("") for p in directory.glob("*.npz")):
-        arrays = np.load(stem.with_suffix(".npz"))
-        summary = json.loads(stem.with_suffix(".json").read_text())
+        arrays, summary = records.read_run(stem)
         summary.pop("wall_time"), summary.pop("real_time_factor")
-        records[stem.name] = ({k: arrays[k] for k in arrays.files}, summary)
-    return records
+        stored[stem.name] = (arrays, summary)
+    return stored
 
 
 def _assert_same_records(left: Path, right: Path) -> None:

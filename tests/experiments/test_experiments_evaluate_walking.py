@@ -56,7 +56,7 @@ def test_a_stored_episode_is_reused_only_for_the_schedule_that_drove_it(tmp_path
     time = np.arange(1, 601) * 0.01
     segment = np.minimum(np.searchsorted(times, time, side="right") - 1, len(commands) - 1)
     logged = commands[segment]
-    WalkingRun("stored", time, logged, logged.copy(), np.zeros((600, 3)), 6.0, None, None,
+    WalkingRun("expert", time, logged, logged.copy(), np.zeros((600, 3)), 6.0, None, None,
                1.0).save(tmp_path / "episode_000")
     result = _episode(("no-such-actor", 0, 0, 6.0, str(tmp_path), None))
     assert result.fell_at is None and len(result.errors) > 0
