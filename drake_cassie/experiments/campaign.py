@@ -82,7 +82,8 @@ import numpy as np
 
 from drake_cassie import names, paths, walkers
 from drake_cassie.experiments import identify
-from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
+from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
+from drake_cassie.parallel import parallel_map
 from drake_cassie.records import (complex_list, json_value, load_typed_yaml, run_finished,
                                   write_json_atomic)
 from drake_cassie.sysid import analysis, metrics

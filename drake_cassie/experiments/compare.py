@@ -70,7 +70,7 @@ import numpy as np
 
 from drake_cassie import names, paths, records, walkers
 from drake_cassie.experiments import identify
-from drake_cassie.experiments.walking_runs import parallel_map
+from drake_cassie.parallel import parallel_map
 from drake_cassie.sysid import metrics
 from drake_cassie.sysid.excitation import (ChannelExcitation, ChirpSpec, CompositeSchedule,
                                            multichannel_composite_excitation)

@@ -30,7 +30,7 @@ plantar vs 0.35012 m). Each sequence's record is written atomically as it
 ends to ``<results>/<actor>/seed_<seed>_<duration>s_leg_contact_<on|off>/``;
 a rerun skips the sequences already recorded, and ``summary.json`` there
 holds the table's figures. ``--workers`` (default 2) spreads the sequences
-over spawned processes (``walking_runs.parallel_map``).
+over spawned processes (``drake_cassie.parallel``).
 
 Exit status: 0 once the comparison has run (falls are findings here, not
 failures), 2 with a one-line message for bad input (a path that is not an
@@ -181,7 +181,7 @@ def crosscheck(mjcf: str, actor: str, sequences: int, duration: float, seed: int
     from drake_cassie.experiments.crosscheck_runs import (LEG_CONTACT_COUNTING, SequenceJob,
                                                           run_sequence, stored_record)
     from drake_cassie.experiments.evaluate_walking import results_name
-    from drake_cassie.experiments.walking_runs import parallel_map
+    from drake_cassie.parallel import parallel_map
     mjcf = str(Path(mjcf).resolve()) if Path(mjcf).exists() else str(mjcf)
     contact = "on" if leg_contact else "off"
     # Bad input fails here, before anything is printed.

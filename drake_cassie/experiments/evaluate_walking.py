@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from drake_cassie import names, records
-from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
+from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
+from drake_cassie.parallel import parallel_map
 
 COMMAND_BOX = np.array(names.WALKING_COMMAND_BOX)
 HOLD_RANGE = (2.0, 5.0)  # s

@@ -31,7 +31,7 @@ import numpy as np
 from drake_cassie import names
 from drake_cassie.records import write_json_atomic
 from drake_cassie.experiments.evaluate_walking import results_name
-from drake_cassie.experiments.walking_runs import parallel_map
+from drake_cassie.parallel import parallel_map
 
 LANDING_PROBE = 0.06  # s into double support at which the landed sole is read
 

@@ -33,7 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from drake_cassie import names, records
-from drake_cassie.experiments.walking_runs import WalkingRun, parallel_map, run_walking
+from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
+from drake_cassie.parallel import parallel_map
 from drake_cassie.paths import DIAGRAMS_DIR, IDENTIFIED_MODELS_DIR
 from drake_cassie.sysid import analysis, metrics, plots
 from drake_cassie.sysid.excitation import (ChannelExcitation, CompositeSchedule,

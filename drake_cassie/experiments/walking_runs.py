@@ -77,20 +77,6 @@ class WalkingRun:
                                                        "fall_reason", "wall_time")})
 
 
-def parallel_map(function, jobs, workers: int) -> list:
-    """``[function(j) for j in jobs]`` in ``workers`` spawned processes (1: in this one).
-
-    Each worker builds its own diagrams; ``function`` must be importable.
-    """
-    if workers <= 1:
-        return [function(j) for j in jobs]
-    import concurrent.futures
-    import multiprocessing
-    context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-        return list(pool.map(function, jobs))
-
-
 def make_actor_factory(spec: str) -> tuple[Callable, CassieConfig]:
     """Actor factory ``make_actor(plant)`` and the plant config it acts through.
 

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import multiprocessing
 import shutil
 import sys
 import time
@@ -39,6 +38,7 @@ from drake_cassie.learning.config import TrainingConfig
 from drake_cassie.learning.dagger import RunPaths, _write_json, load_run_config
 from drake_cassie.learning.dataset import Dataset
 from drake_cassie.learning.experts import expert_command_slew_limits, make_expert
+from drake_cassie.parallel import WorkerPool
 from drake_cassie.robot.cassie_plant import AddCassie
 
 
@@ -116,23 +116,15 @@ def relabel(run_dir: Path, out_dir: Path, *, workers: int = 2,
     dataset = Dataset.load(source.dataset)
     chunks = dataset.rollout_arrays()
     start = time.perf_counter()
-    if workers <= 1:
-        _init_worker(config)
-        results = map(_relabel_chunk, chunks)
-        pool = None
-    else:
-        pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_init_worker,
-                                                         initargs=(config,))
-        results = pool.imap(_relabel_chunk, chunks, chunksize=4)
+    pool = WorkerPool(max(1, workers), initializer=_init_worker, initargs=(config,))
+    results = pool.imap(_relabel_chunk, chunks, chunksize=4)
     if progress:
         from tqdm import tqdm
         results = tqdm(results, total=len(chunks), desc="relabel rollouts")
     try:
         labels = list(results)
     finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
+        pool.close()
     change = np.concatenate([new - c["expert_targets"] for new, c in zip(labels, chunks)])
     relabelled = dataset.with_expert_targets(labels)
     out.root.mkdir(parents=True, exist_ok=True)

@@ -28,8 +28,6 @@ rollout; the ticks before it are kept.
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing
-import os
 import time
 from typing import Iterable
 
@@ -45,13 +43,10 @@ from drake_cassie.diagrams import AddMotorTargetsToCassie
 from drake_cassie.learning.experts import make_expert
 from drake_cassie.policy.checkpoint import load_policy
 from drake_cassie.policy.observation import ACTION_SIZE
+from drake_cassie.parallel import WorkerPool
 from drake_cassie.policy.walking_policy import WalkingPolicy
 from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig, CassieHandles
 from drake_cassie.robot.fall_detection import FallMonitor
-
-MP_START_METHOD = "spawn"
-SINGLE_THREAD_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-                             "MKL_NUM_THREADS": "1"}
 
 
 class ActionNoise(LeafSystem):
@@ -275,13 +270,9 @@ def run_rollout(task: RolloutTask) -> RolloutData:
         fell_at=monitor.fall_time, fall_reason=monitor.reason, wall_time=wall)
 
 
-def _worker_initializer() -> None:
-    import torch
-    torch.set_num_threads(1)
-
-
 class RolloutCollector:
-    """Runs rollouts in ``num_workers`` processes ('spawn'; each builds its own diagrams).
+    """Runs rollouts on a :class:`drake_cassie.parallel.WorkerPool` of ``num_workers``
+    processes kept across iterations (each builds its own diagrams).
 
     With ``num_workers <= 1`` they run in this process. Use as a context
     manager so the worker pool is shut down.
@@ -289,7 +280,7 @@ class RolloutCollector:
 
     def __init__(self, num_workers: int = 2):
         self.num_workers = num_workers
-        self._pool = None
+        self._pool = WorkerPool(max(1, num_workers))
 
     def __enter__(self) -> "RolloutCollector":
         return self
@@ -299,39 +290,16 @@ class RolloutCollector:
 
     def close(self) -> None:
         """Let the workers finish and stop them."""
-        if self._pool is not None:
-            self._pool.close()
-            self._pool.join()
-            self._pool = None
+        self._pool.close()
 
     def terminate(self) -> None:
         """Stop the workers now (after an error or an interrupt)."""
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
+        self._pool.terminate()
 
     def run(self, tasks: list[RolloutTask], *, progress=None) -> list[RolloutData]:
         """Run ``tasks``; their data in task order. ``progress(iterator, total)`` wraps results."""
         progress = progress or (lambda iterable, total: iterable)
-        if self.num_workers <= 1:
-            results: Iterable[RolloutData] = map(run_rollout, tasks)
-        else:
-            if self._pool is None:
-                context = multiprocessing.get_context(MP_START_METHOD)
-                # One thread per worker: workers are the parallelism.
-                saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENVIRONMENT}
-                os.environ.update(SINGLE_THREAD_ENVIRONMENT)
-                try:
-                    self._pool = context.Pool(self.num_workers,
-                                              initializer=_worker_initializer)
-                finally:
-                    for key, value in saved.items():
-                        if value is None:
-                            os.environ.pop(key, None)
-                        else:
-                            os.environ[key] = value
-            results = self._pool.imap_unordered(run_rollout, tasks)
+        results: Iterable[RolloutData] = self._pool.imap(run_rollout, tasks, ordered=False)
         collected = list(progress(results, len(tasks)))
         order = {(t.iteration, t.index): i for i, t in enumerate(tasks)}
         return sorted(collected, key=lambda r: order[(r.iteration, r.index)])
