@@ -17,6 +17,8 @@ Verbs:
   replay           a Meshcat HTML replay of Cassie walking under an actor
   manifest         rewrite or --check models/MANIFEST.json (sha256 of every shipped file)
   identified-summary  diagrams/identification/summary.md from models/identified/*.json
+  walking-report   diagrams/walking/report.md from the walking evaluations' record
+  campaign-report  diagrams/campaign/report.md from campaign analysis files
 """
 
 from __future__ import annotations
@@ -43,6 +45,8 @@ VERBS = {
     "replay": "drake_cassie.experiments.replay",
     "manifest": "drake_cassie.manifest",
     "identified-summary": "drake_cassie.experiments.identified_summary",
+    "walking-report": "drake_cassie.experiments.walking_report",
+    "campaign-report": "drake_cassie.experiments.campaign_report",
 }
 
 

@@ -2,7 +2,7 @@
 
     python -m drake_cassie.experiments.evaluate_walking [--actor expert]
         [--episodes 20] [--duration 30] [--seed 0] [--workers 2]
-        [--results results/evaluate_walking]
+        [--results results/evaluate_walking] [--record diagrams/walking/evaluations.json]
 
 Each episode holds random piecewise-constant commands drawn uniformly from
 the command box (vx [-0.5, 1.0] m/s, vy [-0.3, 0.3] m/s, z [0.80, 1.00] m,
@@ -14,7 +14,9 @@ the command. Each episode is saved as it finishes (``.npz`` + ``.json``, in
 ``<results>/<actor>/seed_<seed>/``); a rerun skips finished episodes (and
 refuses a stored episode whose logged commands are not this schedule's).
 Targets: 0 falls, RMSE vx <= 0.10 m/s, vy <= 0.08 m/s, z <= 0.02 m, yaw
-rate <= 0.10 rad/s.
+rate <= 0.10 rad/s. The figures (and pushes survived) are added to
+``--record`` (``diagrams/walking/evaluations.json``) and the report beside
+it (``report.md``) is regenerated (:mod:`walking_report`).
 """
 
 from __future__ import annotations
@@ -28,12 +30,13 @@ from pathlib import Path
 import numpy as np
 
 from drake_cassie import names, records
+from drake_cassie.experiments import walking_report
 from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
 from drake_cassie.parallel import parallel_map
 
 COMMAND_BOX = np.array(names.WALKING_COMMAND_BOX)
 HOLD_RANGE = (2.0, 5.0)  # s
-RMSE_TARGETS = np.array([0.10, 0.08, 0.02, 0.10])
+RMSE_TARGETS = np.array(walking_report.RMSE_TARGETS)
 
 
 def random_command_schedule(rng: np.random.Generator, duration: float,
@@ -246,6 +249,11 @@ def main(argv=None) -> int:
                         help="also push 0.2 s laterally at the pelvis while walking at "
                              "0.5 m/s with these forces (N), --push-trials times each")
     parser.add_argument("--push-trials", type=int, default=10)
+    parser.add_argument("--record", type=Path, default=walking_report.RECORD_FILE,
+                        help="evaluation record the figures are added to (the report "
+                             "report.md beside it is regenerated)")
+    parser.add_argument("--no-record", action="store_true",
+                        help="print only; add nothing to the record")
     parser.add_argument("--leg-contact", choices=("on", "off"), default=None,
                         help="legs collide with each other (default: the actor's plant, "
                              "CassieConfig.leg_contact)")
@@ -268,6 +276,7 @@ def main(argv=None) -> int:
     summary = summarize(results)
     if results:
         print_summary(args.actor, summary)
+    survived = None
     if args.push_forces:
         survived = push_robustness(args.actor, args.push_forces, args.push_trials, args.seed,
                                    args.workers, results_dir)
@@ -277,6 +286,12 @@ def main(argv=None) -> int:
         passed = [f for f, c in survived.items() if c == args.push_trials]
         print(f"largest force survived in all {args.push_trials} pushes: "
               f"{max(passed) if passed else 'none'} N")
+    if not args.no_record:
+        walking_report.add_evaluation(walking_report.evaluation_entry(
+            args.actor, seed=args.seed, episodes=args.episodes, duration=args.duration,
+            leg_contact=leg_contact, summary=summary if results else None,
+            pushes=survived, push_trials=args.push_trials), args.record)
+        print(f"added to {args.record} (report: {args.record.with_name('report.md')})")
     return 0 if summary["falls"] == 0 else 1
 
 
