@@ -12,13 +12,13 @@ in the report. Units: vx, vy in m/s, z in m, yaw rate in rad/s, time in s,
 frequency in Hz.
 
 For every actor and every nominal command of the config (the project's
-``identify.NOMINAL_COMMAND`` [0.3 m/s, 0, 0.92 m, 0] and the paper's
+``excitation_protocol.NOMINAL_COMMAND`` [0.3 m/s, 0, 0.92 m, 0] and the paper's
 [0, 0, 0.98 m, 0] by default) the campaign simulates:
 
 1. **identification**: per channel, the paper's composite (random steps,
    random ramps, a 0 -> 1 Hz chirp; 500 s) on that channel, the others at
    nominal, as ``drake-cassie identify`` does
-   (:func:`identify.excitation_commands`, :func:`identify.identify_channel`:
+   (:func:`excitation_protocol.excitation_commands`, :func:`identify.identify_channel`:
    order selection by the paper's rule);
 2. **validation**: per channel, fresh random steps and random ramps from
    seeds that neither the identification nor the chirps use (checked);
@@ -80,7 +80,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_cassie import names, paths, walkers
+from drake_cassie import excitation_protocol, names, paths, walkers
 from drake_cassie.experiments import identify
 from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
 from drake_cassie.parallel import parallel_map
@@ -124,7 +124,7 @@ class NotComputed(Exception):
 # ----- configuration (YAML: models/campaigns/*.yaml) ----------------------------------
 
 def _paper_nominals():
-    return [NominalCommand("project", [float(v) for v in identify.NOMINAL_COMMAND]),
+    return [NominalCommand("project", [float(v) for v in excitation_protocol.NOMINAL_COMMAND]),
             NominalCommand("paper", [0.0, 0.0, 0.98, 0.0])]
 
 
@@ -139,7 +139,7 @@ class NominalCommand:
 
     name: str = "project"
     command: list[float] = dataclasses.field(
-        default_factory=lambda: [float(v) for v in identify.NOMINAL_COMMAND])
+        default_factory=lambda: [float(v) for v in excitation_protocol.NOMINAL_COMMAND])
 
 
 @dataclasses.dataclass
@@ -195,7 +195,7 @@ class ChirpStudy:
     start_frequency_hz: float = 0.0
     end_frequency_hz: float = 1.0
     amplitudes: list[float] = dataclasses.field(
-        default_factory=lambda: [0.5 * (high - low) for low, high in identify.AMPLITUDE_RANGES])
+        default_factory=lambda: [0.5 * (high - low) for low, high in excitation_protocol.AMPLITUDE_RANGES])
     seeds: list[int] = dataclasses.field(default_factory=lambda: [20, 21, 22])
     lead_in_jitter: float = 0.8
     window_duration: float = 10.0
@@ -233,7 +233,7 @@ class CampaignConfig:
 
     nominals: list[NominalCommand] = dataclasses.field(default_factory=_paper_nominals)
     amplitude_ranges: list[list[float]] = dataclasses.field(
-        default_factory=lambda: [list(span) for span in identify.AMPLITUDE_RANGES])
+        default_factory=lambda: [list(span) for span in excitation_protocol.AMPLITUDE_RANGES])
     log_period: float = identify.LOG_PERIOD
     stride_period: float = 0.8
     identification: IdentificationStudy = dataclasses.field(default_factory=IdentificationStudy)
@@ -322,7 +322,7 @@ def load_config(path) -> CampaignConfig:
 
 @dataclasses.dataclass(frozen=True)
 class CompositeExcitation:
-    """identify's composite on one channel (``identify.excitation_commands``)."""
+    """identify's composite on one channel (``excitation_protocol.excitation_commands``)."""
 
     duration: float
     amplitude_ranges: tuple[tuple[float, float], ...]
@@ -398,10 +398,10 @@ class SimulationTask:
         excitation = self.excitation
         chirp = None
         if isinstance(excitation, CompositeExcitation):
-            times, values, chirp = identify.excitation_commands(
+            times, values, chirp = excitation_protocol.excitation_commands(
                 self.channels[0], excitation.duration, self.seed, nominal=nominal,
                 amplitude_ranges=excitation.amplitude_ranges)
-            chirp = dataclasses.replace(chirp, start_time=chirp.start_time + identify.LEAD_IN)
+            chirp = dataclasses.replace(chirp, start_time=chirp.start_time + excitation_protocol.LEAD_IN)
         elif isinstance(excitation, ValidationExcitation):
             times, values = _validation_commands(self.channels[0], nominal, self.seed, excitation)
         else:
@@ -418,7 +418,7 @@ class SimulationTask:
 def _validation_commands(channel: int, nominal: np.ndarray, seed: int,
                          excitation: ValidationExcitation) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng([seed, channel, VALIDATION_SEED_STREAM])
-    timepts = uniform_timepts(excitation.duration, identify.COMMAND_RATE_HZ)
+    timepts = uniform_timepts(excitation.duration, excitation_protocol.COMMAND_RATE_HZ)
     values = np.tile(nominal, (timepts.size, 1))
     span = tuple(excitation.amplitude_ranges[channel])
     if excitation.shape == "steps":
@@ -429,7 +429,7 @@ def _validation_commands(channel: int, nominal: np.ndarray, seed: int,
         values[:, channel] = random_ramps(timepts, amplitude_range=span, rng=rng,
                                           nominal=nominal[channel],
                                           segment_time_range=excitation.hold_time_range)
-    times = np.concatenate([[0.0], identify.LEAD_IN + timepts, [identify.LEAD_IN +
+    times = np.concatenate([[0.0], excitation_protocol.LEAD_IN + timepts, [excitation_protocol.LEAD_IN +
                                                                excitation.duration]])
     return times, np.vstack([nominal, values, values[-1]])
 
@@ -437,13 +437,13 @@ def _validation_commands(channel: int, nominal: np.ndarray, seed: int,
 def _chirp_commands(channels: Sequence[int], nominal: np.ndarray, seed: int,
                     excitation: ChirpExcitation):
     rng = np.random.default_rng([seed, *channels, CHIRP_SEED_STREAM])
-    lead_in = identify.LEAD_IN + rng.uniform(0.0, excitation.lead_in_jitter)
+    lead_in = excitation_protocol.LEAD_IN + rng.uniform(0.0, excitation.lead_in_jitter)
     sign = rng.choice([-1.0, 1.0])
     channel_excitations = [ChannelExcitation(name, float(value), (-amplitude, amplitude))
                            for name, value, amplitude in
                            zip(names.COMMAND_CHANNELS, nominal, excitation.amplitudes)]
     experiment = chirp_experiment(
-        identify.COMMAND_RATE_HZ, channel_excitations,
+        excitation_protocol.COMMAND_RATE_HZ, channel_excitations,
         [names.COMMAND_CHANNELS[c] for c in channels], duration=excitation.duration,
         start_frequency_hz=excitation.start_frequency_hz,
         end_frequency_hz=excitation.end_frequency_hz, lead_in=lead_in)

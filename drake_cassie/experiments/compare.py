@@ -68,7 +68,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_cassie import names, paths, records, walkers
+from drake_cassie import excitation_protocol, names, paths, records, walkers
 from drake_cassie.experiments import identify
 from drake_cassie.parallel import parallel_map
 from drake_cassie.sysid import metrics
@@ -82,7 +82,7 @@ DEFAULT_DURATION = 60.0  # s per channel run, lead-in included
 VALIDATION_SEED_STREAM = 2802  # third entry of the validation seed sequence (issue 28, sec. 2)
 CHIRP_END_FREQUENCY_HZ = 0.5  # Hz, below the identified linearity cutoff
 SEGMENT_SHARES = (0.35, 0.35, 0.30)  # steps, ramps, chirp: shares of the post-lead-in time
-LEAD_IN = identify.LEAD_IN  # s at nominal before the excitation
+LEAD_IN = excitation_protocol.LEAD_IN  # s at nominal before the excitation
 FIT_START = identify.FIT_START  # s: scoring starts once walking has settled
 LOG_PERIOD = identify.LOG_PERIOD  # s, the identification's log rate (200 Hz)
 LOWPASS_CUTOFF_HZ = metrics.PAPER_LOWPASS_CUTOFF_HZ  # 5 Hz
@@ -112,7 +112,7 @@ def validation_commands(channel: int, duration: float, seed: int,
                         command_box) -> tuple[np.ndarray, np.ndarray, ChirpSpec]:
     """Command times (K,) s, values (K, 4) and the chirp (in run time) of one channel's run.
 
-    Lead-in at ``identify.NOMINAL_COMMAND``, then the composite on channel
+    Lead-in at ``excitation_protocol.NOMINAL_COMMAND``, then the composite on channel
     ``channel`` over the identification's amplitude range, clipped to
     ``command_box`` (4, 2) [low, high] (m/s, m/s, m, rad/s).
     """
@@ -124,13 +124,13 @@ def validation_commands(channel: int, duration: float, seed: int,
         raise CompareError(f"command_box must be (4, 2) [low, high]; received {box.shape}")
     schedule = validation_schedule(duration)
     channels = [ChannelExcitation(name, float(nominal), tuple(span)) for name, nominal, span in
-                zip(names.COMMAND_CHANNELS, identify.NOMINAL_COMMAND, identify.AMPLITUDE_RANGES)]
+                zip(names.COMMAND_CHANNELS, excitation_protocol.NOMINAL_COMMAND, excitation_protocol.AMPLITUDE_RANGES)]
     excitation = multichannel_composite_excitation(
-        identify.COMMAND_RATE_HZ, channels,
+        excitation_protocol.COMMAND_RATE_HZ, channels,
         rng=np.random.default_rng([seed, channel, VALIDATION_SEED_STREAM]),
         excited=[names.COMMAND_CHANNELS[channel]], schedule=schedule)
     times = np.concatenate([[0.0], LEAD_IN + excitation.timepts])
-    values = np.vstack([identify.NOMINAL_COMMAND, excitation.values])
+    values = np.vstack([excitation_protocol.NOMINAL_COMMAND, excitation.values])
     times = np.append(times, duration)
     values = np.vstack([values, values[-1]])
     values = np.clip(values, box[:, 0], box[:, 1])
@@ -567,8 +567,8 @@ def main(argv=None) -> int:
               "duration_s": args.duration, "lead_in_s": LEAD_IN, "fit_start_s": FIT_START,
               "log_period_s": LOG_PERIOD, "lowpass_cutoff_hz": LOWPASS_CUTOFF_HZ,
               "chirp_hz": [0.0, CHIRP_END_FREQUENCY_HZ], "segment_shares": SEGMENT_SHARES,
-              "nominal_command": identify.NOMINAL_COMMAND.tolist(),
-              "amplitude_ranges": [list(r) for r in identify.AMPLITUDE_RANGES],
+              "nominal_command": excitation_protocol.NOMINAL_COMMAND.tolist(),
+              "amplitude_ranges": [list(r) for r in excitation_protocol.AMPLITUDE_RANGES],
               "command_box": box.tolist(), "drift_window_s": DRIFT_WINDOW,
               "drift_stride_s": DRIFT_STRIDE,
               "drift_reset": "pose from Cassie; model state from the steady-state Kalman filter "

@@ -33,21 +33,15 @@ from pathlib import Path
 import numpy as np
 
 from drake_cassie import names, records
+from drake_cassie.excitation_protocol import (AMPLITUDE_RANGES, LEAD_IN, NOMINAL_COMMAND,
+                                              excitation_commands)
 from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
 from drake_cassie.parallel import parallel_map
 from drake_cassie.paths import DIAGRAMS_DIR, IDENTIFIED_MODELS_DIR
 from drake_cassie.sysid import analysis, metrics, plots
-from drake_cassie.sysid.excitation import (ChannelExcitation, CompositeSchedule,
-                                           multichannel_composite_excitation)
 from drake_cassie.sysid.model import IdentifiedMimoModel
 from drake_cassie.sysid.order_selection import select_order
 
-# Nominal command and the span each channel is excited over (offsets from
-# nominal), chosen inside the range the walking expert tracks reliably.
-NOMINAL_COMMAND = np.array([0.3, 0.0, 0.92, 0.0])
-AMPLITUDE_RANGES = [(-0.3, 0.3), (-0.2, 0.2), (-0.07, 0.06), (-0.4, 0.4)]
-LEAD_IN = 5.0  # s at nominal before the excitation starts
-COMMAND_RATE_HZ = 100.0  # samples of the excitation fed to the command source
 LOG_PERIOD = 0.005  # s
 FIT_START = 3.0  # s: the fit starts here, once walking has settled
 FALL_MARGIN = 2.0  # s before a fall left out of the fit
@@ -56,38 +50,6 @@ FALL_MARGIN = 2.0  # s before a fall left out of the fit
 def chirp_window(chirp) -> float:
     """Window (s) for fit-versus-frequency: 10 s on the paper's 100 s chirp (0.1 Hz)."""
     return min(10.0, chirp.duration / 5.0)
-
-
-def channel_excitations(nominal=NOMINAL_COMMAND,
-                        amplitude_ranges=AMPLITUDE_RANGES) -> list[ChannelExcitation]:
-    """One ChannelExcitation per command channel: ``nominal`` (4,) and spans about it."""
-    return [ChannelExcitation(name, float(value), tuple(span)) for name, value, span in
-            zip(names.COMMAND_CHANNELS, nominal, amplitude_ranges)]
-
-
-def schedule_for(duration: float) -> CompositeSchedule:
-    """The paper's 200/200/100 s composite, scaled to ``duration`` seconds."""
-    return CompositeSchedule(step_duration=0.4 * duration, ramp_duration=0.4 * duration,
-                             chirp_duration=0.2 * duration)
-
-
-def excitation_commands(channel: int, duration: float, seed: int, *,
-                        nominal=NOMINAL_COMMAND, amplitude_ranges=AMPLITUDE_RANGES):
-    """Command times (s) and values (K x 4): lead-in at nominal, then the composite.
-
-    ``nominal`` (4,) [m/s, m/s, m, rad/s] and ``amplitude_ranges`` (4 spans
-    about it) default to the project's NOMINAL_COMMAND and AMPLITUDE_RANGES.
-    """
-    nominal = np.asarray(nominal, dtype=float)
-    excitation = multichannel_composite_excitation(
-        COMMAND_RATE_HZ, channel_excitations(nominal, amplitude_ranges),
-        rng=np.random.default_rng([seed, channel]),
-        excited=[names.COMMAND_CHANNELS[channel]], schedule=schedule_for(duration))
-    times = np.concatenate([[0.0], LEAD_IN + excitation.timepts])
-    values = np.vstack([nominal, excitation.values])
-    times = np.append(times, times[-1] + 1.0 / COMMAND_RATE_HZ)
-    values = np.vstack([values, values[-1]])
-    return times, values, excitation.chirp
 
 
 def _run_channel(args) -> str:

@@ -42,6 +42,7 @@ from pydrake.systems.framework import DiagramBuilder
 from tqdm import tqdm
 
 from drake_cassie import names
+from drake_cassie.excitation_protocol import LEAD_IN, excitation_commands
 from drake_cassie.records import write_json_atomic, write_torch_atomic
 from drake_cassie.learning.config import (COSINE_FINAL_SHARE, TrainingConfig, config_from_dict,
                                           config_to_dict)
@@ -154,10 +155,9 @@ def excitation_window(rng: np.random.Generator, duration: float, *,
                       chirp_share: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """Command times (s, from 0) and values (K x 4) of a ``duration`` s window of the
     identification experiment's composite excitation on one of ``channels``
-    drawn uniformly (:func:`drake_cassie.experiments.identify.excitation_commands`,
+    drawn uniformly (:func:`drake_cassie.excitation_protocol.excitation_commands`,
     its own random levels); a ``chirp_share`` of the windows lie inside the
     closing chirp, the rest anywhere."""
-    from drake_cassie.experiments.identify import LEAD_IN, excitation_commands
     channel = names.COMMAND_CHANNELS.index(channels[int(rng.integers(len(channels)))])
     times, values, chirp = excitation_commands(channel, EXCITATION_LENGTH,
                                                int(rng.integers(2**31)))

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from drake_cassie import cli, names, paths
-from drake_cassie.experiments import compare, identify
+from drake_cassie import cli, excitation_protocol, names, paths
+from drake_cassie.experiments import compare
 from drake_cassie.sysid.model import IdentifiedMimoModel, IdentifiedTransferFunction
 
 POLICY = f"policy:{paths.POLICIES_DIR / 'mlp_walking'}"
@@ -28,14 +28,14 @@ def test_validation_commands_are_fresh_and_inside_the_box(channel):
     assert np.all(values >= BOX[:, 0]) and np.all(values <= BOX[:, 1])
     others = [c for c in range(4) if c != channel]
     np.testing.assert_array_equal(values[:, others],
-                                  np.broadcast_to(identify.NOMINAL_COMMAND[others],
+                                  np.broadcast_to(excitation_protocol.NOMINAL_COMMAND[others],
                                                   (len(times), 3)))
-    assert np.ptp(values[:, channel]) > 0.5 * np.ptp(identify.AMPLITUDE_RANGES[channel])
+    assert np.ptp(values[:, channel]) > 0.5 * np.ptp(excitation_protocol.AMPLITUDE_RANGES[channel])
     assert times[-1] == pytest.approx(60.0) and chirp.end_time == pytest.approx(60.0, abs=0.02)
     assert chirp.end_frequency_hz == 0.5 and chirp.start_frequency_hz == 0.0
     # The identification's own seed through the validation stream is still a different signal.
     _, at_identification_seed, _ = compare.validation_commands(channel, 60.0, 0, BOX)
-    _, id_values, _ = identify.excitation_commands(channel, 55.0, 0)
+    _, id_values, _ = excitation_protocol.excitation_commands(channel, 55.0, 0)
     count = min(len(id_values), len(at_identification_seed))
     assert not np.allclose(id_values[:count, channel], at_identification_seed[:count, channel])
 

@@ -222,7 +222,7 @@ def test_cosine_schedule_decays_each_iteration_and_restarts_the_next():
 def test_excitation_windows_cut_the_identification_composite_and_zero_keeps_the_box():
     """Windows last the rollout, excite one channel within its identification span about the
     nominal command, and half of them lie in the chirp; share 0 draws the box as before."""
-    from drake_cassie.experiments.identify import AMPLITUDE_RANGES, NOMINAL_COMMAND
+    from drake_cassie.excitation_protocol import AMPLITUDE_RANGES, NOMINAL_COMMAND
     low = NOMINAL_COMMAND + np.array([a for a, _ in AMPLITUDE_RANGES]) - 1e-9
     high = NOMINAL_COMMAND + np.array([b for _, b in AMPLITUDE_RANGES]) + 1e-9
     sign_changes = []
@@ -250,7 +250,7 @@ def test_excitation_windows_cut_the_identification_composite_and_zero_keeps_the_
 def test_excitation_windows_keep_to_the_chosen_channels_and_chirp_share():
     """Windows on vx only move vx; a chirp share of 1 puts every window in the chirp
     (crossing nominal often), 0 leaves most outside; unknown channels are refused."""
-    from drake_cassie.experiments.identify import NOMINAL_COMMAND
+    from drake_cassie.excitation_protocol import NOMINAL_COMMAND
     for chirp_share, low, high in ((1.0, 20, 20), (0.0, 0, 12)):
         crossings = 0
         for seed in range(20):
