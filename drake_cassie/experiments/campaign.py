@@ -229,6 +229,9 @@ class CampaignConfig:
         stride, a left and a right step (0.8 s, the period of the 1.25 Hz
         stepping sway, which an average over it cancels); a whole number
         of log periods.
+      channels: the output channels studied (default all four; the
+        decoupling table pairs only these). A cross-policy study may take
+        the paper's vy alone.
     """
 
     nominals: list[NominalCommand] = dataclasses.field(default_factory=_paper_nominals)
@@ -240,6 +243,12 @@ class CampaignConfig:
     validation: ValidationStudy = dataclasses.field(default_factory=ValidationStudy)
     chirps: ChirpStudy = dataclasses.field(default_factory=ChirpStudy)
     decoupling: DecouplingStudy = dataclasses.field(default_factory=DecouplingStudy)
+    channels: list[str] = dataclasses.field(default_factory=lambda: list(names.OUTPUT_CHANNELS))
+
+    @property
+    def channel_indices(self) -> list[int]:
+        """Indices (into names.OUTPUT_CHANNELS) of the studied channels, in that order."""
+        return [i for i, name in enumerate(names.OUTPUT_CHANNELS) if name in self.channels]
 
     @property
     def fitting_seeds(self) -> set[int]:
@@ -252,6 +261,10 @@ class CampaignConfig:
             if not condition:
                 raise CampaignError(message)
 
+        require(bool(self.channels) and len(set(self.channels)) == len(self.channels)
+                and set(self.channels) <= set(names.OUTPUT_CHANNELS),
+                f"channels must be distinct names of {list(names.OUTPUT_CHANNELS)}; got "
+                f"{self.channels}")
         require(len(self.nominals) >= 1, "nominals must list at least one nominal command")
         nominal_names = [n.name for n in self.nominals]
         require(len(set(nominal_names)) == len(nominal_names),
@@ -470,14 +483,16 @@ def campaign_tasks(actor: str, config: CampaignConfig, command_box) -> list[Simu
             return SimulationTask(actor, tuple(channels), nominal.name,
                                   tuple(float(v) for v in nominal.command), int(seed), excitation,
                                   box, config.log_period)
-        tasks += [task([c], config.identification.seed, composite) for c in range(4)]
+        studied = config.channel_indices
+        tasks += [task([c], config.identification.seed, composite) for c in studied]
         for shape in config.validation.kinds:
             excitation = ValidationExcitation(shape, config.validation.duration, ranges,
                                               tuple(config.validation.hold_time_range))
-            tasks += [task([c], seed, excitation) for c in range(4)
+            tasks += [task([c], seed, excitation) for c in studied
                       for seed in config.validation.seeds]
-        tasks += [task([c], seed, chirp) for c in range(4) for seed in study.seeds]
-        tasks += [task([i, j], study.seeds[0], chirp) for i in range(4) for j in range(i + 1, 4)]
+        tasks += [task([c], seed, chirp) for c in studied for seed in study.seeds]
+        tasks += [task([i, j], study.seeds[0], chirp) for i in studied for j in studied
+                  if i < j]
     return tasks
 
 
@@ -814,7 +829,11 @@ def _decoupling(results: Path, tasks: Sequence[SimulationTask], nominal: str,
     chirp_models: list = [None] * size
 
     def chirp_record(i: int, j: int):
-        task = chirp_task(tasks, nominal, {i, j}, seed)
+        try:
+            task = chirp_task(tasks, nominal, {i, j}, seed)
+        except KeyError:
+            raise NotComputed(f"{names.OUTPUT_CHANNELS[j]} is not among this campaign's "
+                              "channels") from None
         run = _load_run(results, task)
         _, _, chirp = task.commands()
         _require_chirp_covered(run, chirp, chirp.time_at_frequency(cutoff),
@@ -891,11 +910,14 @@ def analyze_nominal(results: Path, nominal: NominalCommand, tasks: Sequence[Simu
     tasks = [t for t in tasks if t.nominal_name == nominal.name]
     channels, models = [], []
     for c, (channel_name, units) in enumerate(zip(names.OUTPUT_CHANNELS, names.OUTPUT_UNITS)):
-        identification_task = next(t for t in tasks if t.kind == "identification"
-                                   and t.channels == (c,))
+        identification_task = next((t for t in tasks if t.kind == "identification"
+                                    and t.channels == (c,)), None)
+        studied = identification_task is not None
         holder: dict = {}
 
         def identification():
+            if not studied:
+                raise NotComputed(f"{channel_name} is not among this campaign's channels")
             figures, holder["model"] = _identification(
                 _load_run(results, identification_task), identification_task, config)
             return figures
@@ -921,7 +943,7 @@ def analyze_nominal(results: Path, nominal: NominalCommand, tasks: Sequence[Simu
                                          "k_step": _mean_of(records, "k_step_fit_percent")}}
         entry["validation"] = validation
         per_seed = []
-        for seed in config.chirps.seeds:
+        for seed in config.chirps.seeds if studied else []:
             task = chirp_task(tasks, nominal.name, [c], seed)
 
             def curve(task=task):
@@ -929,10 +951,27 @@ def analyze_nominal(results: Path, nominal: NominalCommand, tasks: Sequence[Simu
                     raise NotComputed(f"no identified {channel_name} model")
                 return _chirp_curve(_load_run(results, task), task, model, config)
             per_seed.append({"seed": seed, **_figures(curve)})
-        entry["chirps"] = {"per_seed": per_seed, "summary": _chirp_summary(per_seed)}
+        entry["chirps"] = {"per_seed": per_seed, "summary": _chirp_summary(per_seed) if studied
+                           else not_computed(f"{channel_name} is not among this campaign's "
+                                             "channels")}
         channels.append(entry)
     return {"name": nominal.name, "command": list(nominal.command), "channels": channels,
             "decoupling": _decoupling(results, tasks, nominal.name, models, config)}
+
+
+def actor_training(actor: str) -> dict | None:
+    """What a policy actor was trained on (its checkpoint sidecar): samples, iteration, refit,
+    command distribution; None for the expert and for surrogates."""
+    config = walkers.parse_walker_spec(actor, check=False)
+    if not isinstance(config, walkers.PolicyWalkerConfig):
+        return None
+    from drake_cassie.policy.checkpoint import read_spec
+    training = read_spec(config.checkpoint).training or {}
+    distribution = training.get("command_distribution") or {}
+    return {"samples": training.get("samples"), "iteration": training.get("iteration"),
+            "refit": training.get("refit") is not None,
+            "algorithm": training.get("algorithm", "dagger"),
+            "excitation_share": distribution.get("excitation_share")}
 
 
 def analyze_actor(results: Path, actor: str, config: CampaignConfig,
@@ -943,6 +982,7 @@ def analyze_actor(results: Path, actor: str, config: CampaignConfig,
     return json_value({
         "format": ANALYSIS_FORMAT, "version": ANALYSIS_VERSION,
         "actor": actor, "actor_name": actor_name(actor), "records": str(directory),
+        "training": actor_training(actor),
         "units": dict(zip(names.OUTPUT_CHANNELS, names.OUTPUT_UNITS)),
         "definitions": {
             "fit_percent": "(1 - ||y - y_hat|| / ||y - mean(y)||) x 100, free-run prediction",

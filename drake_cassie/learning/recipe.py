@@ -11,7 +11,12 @@ A recipe (YAML, loaded into :class:`TrainingRecipe` with Drake's
    DAgger iteration); checkpoints are ``refits/refit_<i>``, their settings
    in the sidecar;
 3. **ship**: the last refit (or the last iteration, with no refits) becomes
-   ``models/policies/<name>`` at the plant step it is evaluated on.
+   ``models/policies/<name>`` at the plant step it is evaluated on;
+4. **stages**: training-stage checkpoints for the cross-policy study, the
+   DAgger iterations nearest given fractions of the final sample count and
+   the refits before the last, as ``<destination>/<name>_<samples>`` (and
+   ``..._refit_<i>``), weights in float16 (half the size; the study
+   identifies the stored policy).
 
 Each stage writes its record to ``<run_dir>/recipe_progress.json`` when it
 ends; rerunning the recipe skips finished stages and resumes an interrupted
@@ -31,7 +36,7 @@ from drake_cassie.learning.config import TrainingConfig
 from drake_cassie.paths import POLICIES_DIR, REPOSITORY_ROOT
 from drake_cassie.records import load_typed_yaml, write_json_atomic
 
-STAGES = ("dagger", "refits", "ship")
+STAGES = ("dagger", "refits", "ship", "stages")
 
 
 @dataclasses.dataclass
@@ -78,6 +83,22 @@ class ShipStage:
 
 
 @dataclasses.dataclass
+class StageCheckpoints:
+    """Training stages kept for study (``drake-cassie campaign``'s cross-policy table).
+
+    Attributes:
+      destination: folder (relative to the repository) the checkpoints go to.
+      sample_fractions: fractions of the final DAgger sample count; the
+        iteration nearest each is kept (empty: none).
+      refits: also keep every refit but the last (which is the shipped policy).
+    """
+
+    destination: str = "models/policies/stages"
+    sample_fractions: list[float] = dataclasses.field(default_factory=list)
+    refits: bool = False
+
+
+@dataclasses.dataclass
 class TrainingRecipe:
     """A whole training run: DAgger stage, refits, ship step (paths relative to the repository)."""
 
@@ -85,8 +106,12 @@ class TrainingRecipe:
     dagger: DaggerStage = dataclasses.field(default_factory=DaggerStage)
     refits: list[RefitStage] = dataclasses.field(default_factory=list)
     ship: ShipStage = dataclasses.field(default_factory=ShipStage)
+    stages: StageCheckpoints = dataclasses.field(default_factory=StageCheckpoints)
 
     def validate(self) -> None:
+        bad = [f for f in self.stages.sample_fractions if not 0 < f <= 1]
+        if bad:
+            raise ValueError(f"stages.sample_fractions must lie in (0, 1]; got {bad}")
         if not self.dagger.budget_s > 0:
             raise ValueError(f"dagger.budget_s must be a positive number of seconds; "
                              f"got {self.dagger.budget_s}")
@@ -129,7 +154,7 @@ def run_recipe(recipe: TrainingRecipe, *, stages=STAGES, progress: bool = True,
     """Run (or resume) the recipe's ``stages``; returns the recipe progress records."""
     from drake_cassie.learning.dagger import format_record, run_training
     from drake_cassie.learning.refit import refit
-    from drake_cassie.learning.ship import ship
+    from drake_cassie.learning.ship import iteration_record, ship
 
     unknown = [s for s in stages if s not in STAGES]
     if unknown:
@@ -179,6 +204,27 @@ def run_recipe(recipe: TrainingRecipe, *, stages=STAGES, progress: bool = True,
                     plant_time_step=recipe.ship.plant_time_step, destination=policies_dir)
         state.finish("ship", {"policy": str(path), "refit": chosen})
         log(f"shipped {path}")
+    if "stages" in stages and not state.done("stages"):
+        if not state.done("ship"):
+            raise ValueError("the stage checkpoints need the ship step finished first")
+        from drake_cassie.learning.ship import stage_iterations
+        destination = _resolve(recipe.stages.destination)
+        kept = []
+        for iteration in stage_iterations(run_dir, recipe.stages.sample_fractions):
+            samples = iteration_record(run_dir, iteration)["total_samples"]
+            kept.append(ship(run_dir, f"{recipe.ship.name}_{samples:07d}", iteration,
+                             destination=destination,
+                             plant_time_step=recipe.ship.plant_time_step,
+                             weights_dtype="float16", training_record=False))
+        if recipe.stages.refits:
+            for i, record in enumerate(refit_records[:-1]):
+                kept.append(ship(run_dir, f"{recipe.ship.name}_refit_{i + 1}",
+                                 refit=record["checkpoint"], destination=destination,
+                                 plant_time_step=recipe.ship.plant_time_step,
+                                 weights_dtype="float16", training_record=False))
+        state.finish("stages", {"checkpoints": [str(p) for p in kept]})
+        for path in kept:
+            log(f"kept stage {path}")
     return state.records
 
 

@@ -52,7 +52,11 @@ def iteration_record(run_dir: Path, iteration: int | None = None) -> dict:
 
 def ship(run_dir: Path, name: str, iteration: int | None = None,
          destination: Path = POLICIES_DIR, refit: str | None = None,
-         plant_time_step: float | None = None) -> Path:
+         plant_time_step: float | None = None, *, weights_dtype: str = "float32",
+         training_record: bool = True) -> Path:
+    """Copy iteration ``iteration`` (or ``refit``) of the run to ``destination/<name>``;
+    ``training_record`` also writes ``<name>_training.json`` / ``.png`` beside it.
+    ``weights_dtype`` is :func:`save_policy`'s (float16 for stage checkpoints)."""
     progress = json.loads((run_dir / "progress.json").read_text())
     records = progress["iterations"]
     refit_record = None
@@ -75,7 +79,11 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     # The sidecar says which commands the policy saw in training.
     model.spec.training = dict(model.spec.training or {}, command_distribution={
         key: run_config.get(key) for key in COMMAND_DISTRIBUTION_KEYS})
-    save_policy(model, destination / name)
+    model.spec.training["stage"] = {"run": run_dir.name, "iteration": iteration,
+                                    "refit": refit, "samples": chosen["total_samples"]}
+    save_policy(model, destination / name, weights_dtype=weights_dtype)
+    if not training_record:
+        return destination / f"{name}.pt"
     history = [r for r in records if r["iteration"] <= iteration]
     record = {"run_config": run_config,
               "shipped_iteration": iteration, "samples": chosen["total_samples"],
@@ -113,6 +121,19 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
     figure.tight_layout()
     figure.savefig(destination / f"{name}_training.png", dpi=100)
     return destination / f"{name}.pt"
+
+
+def stage_iterations(run_dir: Path, sample_fractions) -> list[int]:
+    """The DAgger iterations whose aggregate is nearest each fraction of the run's final
+    sample count (distinct, in order)."""
+    records = json.loads((Path(run_dir) / "progress.json").read_text())["iterations"]
+    final = records[-1]["total_samples"]
+    chosen = []
+    for fraction in sample_fractions:
+        best = min(records, key=lambda r: abs(r["total_samples"] - fraction * final))
+        if best["iteration"] not in chosen:
+            chosen.append(best["iteration"])
+    return chosen
 
 
 def for_plant_time_step(model: PolicyModel, time_step: float) -> PolicyModel:

@@ -165,8 +165,20 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def save_policy(model: PolicyModel, path: str | os.PathLike) -> Path:
-    """Write ``<path>.pt`` and ``<path>.json`` (atomically); returns the sidecar's path."""
+WEIGHT_DTYPES = {"float32": torch.float32, "float16": torch.float16}
+
+
+def save_policy(model: PolicyModel, path: str | os.PathLike, *,
+                weights_dtype: str = "float32") -> Path:
+    """Write ``<path>.pt`` and ``<path>.json`` (atomically); returns the sidecar's path.
+
+    ``weights_dtype`` "float16" stores the weights rounded to half precision
+    (half the file; for training-stage checkpoints kept for study): the
+    policy loaded back is the rounded one, run in float32.
+    """
+    if weights_dtype not in WEIGHT_DTYPES:
+        raise CheckpointError(f"weights_dtype {weights_dtype!r} is not one of "
+                              f"{list(WEIGHT_DTYPES)}")
     weights_path, sidecar_path = _paths(path)
     weights_path.parent.mkdir(parents=True, exist_ok=True)
     spec = model.spec
@@ -174,11 +186,13 @@ def save_policy(model: PolicyModel, path: str | os.PathLike) -> Path:
     for name, tensor in state.items():
         if not torch.all(torch.isfinite(tensor)):
             raise CheckpointError(f"refusing to save: weight '{name}' is not finite")
+    state = {k: v.to(WEIGHT_DTYPES[weights_dtype]) for k, v in state.items()}
     write_torch_atomic(weights_path, state)
     sidecar = {
         "format": CHECKPOINT_FORMAT,
         "format_version": CHECKPOINT_FORMAT_VERSION,
         "weights": {"file": weights_path.name, "sha256": _sha256(weights_path),
+                    "dtype": weights_dtype,
                     "tensors": {k: list(v.shape) for k, v in state.items()}},
         "network": dataclasses.asdict(spec.network),
         "policy_period": spec.policy_period,

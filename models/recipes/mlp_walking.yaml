@@ -5,7 +5,9 @@
 #     drake-cassie train models/recipes/mlp_walking.yaml
 # Commands are random box draws held 2.5 s (a quarter of the channels at a
 # box edge); no window of the identification excitation (a clean subject
-# for system identification).
+# for system identification). The stages step keeps the DAgger iterations
+# nearest 10 %, 30 % and 100 % of the final samples and the first refit
+# (float16 weights) for the campaign's linearity-by-training-stage study.
 run_dir: runs/mlp_walking
 dagger:
   budget_s: 6000.0          # s of iteration wall time on 2 cores
@@ -48,3 +50,7 @@ refits:
 ship:
   name: mlp_walking
   plant_time_step: 0.0005   # s, Cassie's standard plant
+stages:
+  destination: models/policies/stages
+  sample_fractions: [0.1, 0.3, 1.0]
+  refits: true

@@ -236,6 +236,34 @@ def test_an_unstable_chirp_fit_falls_back_to_the_chirps_own_structure(campaign_r
     assert "structure" not in table["chirp_models"][vx]["provenance"]
 
 
+def test_a_campaign_on_vy_alone_studies_only_vy(campaign_run, tmp_path):
+    """The cross-policy study's shape: one channel, its identification, validation and chirps;
+    the others reported as outside the campaign, and the report still renders."""
+    config = dataclasses.replace(ci_config(), channels=["vy"],
+                                 nominals=ci_config().nominals[:1])
+    tasks = campaign.campaign_tasks("expert", config, np.array(names.WALKING_COMMAND_BOX))
+    assert {t.channels for t in tasks} == {(1,)} and len(tasks) == 1 + 2 + 3
+    outcome = campaign.run_campaign(["expert"], config, results=tmp_path / "results",
+                                    engine="local", workers=1, simulate=fake_run_walking,
+                                    report=tmp_path / "report.md", log=lambda line: None)
+    analysis = json.loads(outcome.analysis_files[0].read_text())
+    vy, vx = _channel(analysis, "vy"), _channel(analysis, "vx")
+    assert vy["identification"]["status"] == "ok"
+    full = _channel(campaign_run["analyses"][0], "vy")  # the same records in the full campaign
+    assert vy["identification"]["fit_percent"] == full["identification"]["fit_percent"]
+    assert vy["chirps"]["summary"]["cutoff_hz_mean"] == full["chirps"]["summary"][
+        "cutoff_hz_mean"]
+    assert vy["chirps"]["summary"]["status"] == "ok"
+    assert "not among this campaign's channels" in vx["identification"]["reason"]
+    table = _nominal(analysis)["decoupling"]
+    full_table = _nominal(campaign_run["analyses"][0])["decoupling"]
+    assert table["fit_percent"][1][1] == full_table["fit_percent"][1][1]
+    assert table["fit_percent"][1][0] is None and table["fit_percent"][0][0] is None
+    assert "| vy |" in (tmp_path / "report.md").read_text()
+    with pytest.raises(CampaignError, match="channels must be distinct names"):
+        dataclasses.replace(config, channels=["vy", "pitch"]).validate()
+
+
 def test_a_fall_at_the_paper_nominal_is_recorded_not_raised(campaign_run):
     """The fake falls at z = 0.98 m: every figure there reads 'not computed' with the fall."""
     for channel in names.OUTPUT_CHANNELS:

@@ -47,7 +47,8 @@ def test_shipped_recipes_load_and_validate():
     ("dagger: {budget_s: -1}", "budget_s"),
     ("dagger: {training: {no_such_field: 1}}", "no_such_field"),
     ("ship: {name: a/b}", "ship.name"),
-], ids=["negative_budget", "unknown_field", "bad_ship_name"])
+    ("stages: {sample_fractions: [0.5, 1.5]}", "sample_fractions"),
+], ids=["negative_budget", "unknown_field", "bad_ship_name", "bad_stage_fraction"])
 def test_bad_recipes_name_the_value(tmp_path, text, message):
     """A bad recipe gets a ValueError naming the offending key or value."""
     path = tmp_path / "bad.yaml"
@@ -57,13 +58,16 @@ def test_bad_recipes_name_the_value(tmp_path, text, message):
 
 
 def test_a_recipe_runs_every_stage_and_a_rerun_skips_them(tmp_path):
-    """Dagger (stopped by its budget), two chained refits and ship; a rerun does nothing new."""
+    """Dagger (stopped by its budget), two chained refits, ship and the stage checkpoints;
+    a rerun does nothing new."""
     recipe = recipes.TrainingRecipe(
         run_dir=str(tmp_path / "run"),
         dagger=recipes.DaggerStage(budget_s=1e-6, training=TOY),
         refits=[recipes.RefitStage(steps=100, batch_size=32, learning_rate=1e-3, threads=1),
                 recipes.RefitStage(steps=100, batch_size=32, learning_rate=1e-4, threads=1)],
-        ship=recipes.ShipStage(name="toy_policy", plant_time_step=None))
+        ship=recipes.ShipStage(name="toy_policy", plant_time_step=None),
+        stages=recipes.StageCheckpoints(destination=str(tmp_path / "stages"),
+                                        sample_fractions=[0.5, 1.0], refits=True))
     path = tmp_path / "toy.yaml"
     path.write_text(yaml_dump_typed(recipe))
     loaded = recipes.load_recipe(path)
@@ -77,6 +81,16 @@ def test_a_recipe_runs_every_stage_and_a_rerun_skips_them(tmp_path):
     shipped = load_policy(policies / "toy_policy")
     assert shipped.spec.training["refit"]["learning_rate"] == 1e-4
     assert shipped.spec.training["command_distribution"]["excitation_share"] == 0.0
+    # One DAgger iteration: both fractions pick it; the first refit is kept, the last shipped.
+    samples = records["dagger"]["samples"]
+    assert sorted(p.name for p in (tmp_path / "stages").glob("*.pt")) == [
+        f"toy_policy_{samples:07d}.pt", "toy_policy_refit_1.pt"]
+    stage = load_policy(tmp_path / "stages" / f"toy_policy_{samples:07d}")
+    assert stage.spec.training["stage"] == {"run": "run", "iteration": 0, "refit": None,
+                                            "samples": samples}
+    sidecar = json.loads((tmp_path / "stages" / "toy_policy_refit_1.json").read_text())
+    assert sidecar["weights"]["dtype"] == "float16"
+    assert sidecar["training"]["stage"]["refit"] == "refits/refit_1"
     before = (policies / "toy_policy.pt").stat().st_mtime_ns
     again = recipes.run_recipe(loaded, progress=False, policies_dir=policies, log=lambda *_: 0)
     assert again == records

@@ -157,3 +157,21 @@ def test_missing_files_are_reported(tmp_path):
     """A checkpoint path without files says which file does not exist."""
     with pytest.raises(CheckpointError, match="nowhere.json does not exist"):
         load_policy(tmp_path / "nowhere")
+
+
+def test_half_precision_checkpoint_is_the_rounded_network(plant, tmp_path):
+    """float16 storage: half the file; the loaded network is the original with its weights
+    rounded to half precision, run in float32."""
+    model = _tiny_policy(plant)
+    full = save_policy(model, tmp_path / "full")
+    half = save_policy(model, tmp_path / "half", weights_dtype="float16")
+    assert json.loads(half.read_text())["weights"]["dtype"] == "float16"
+    size = {p: p.with_suffix(".pt").stat().st_size for p in (full, half)}
+    assert size[half] < 0.75 * size[full]
+    loaded = load_policy(half)
+    for name, value in loaded.network.state_dict().items():
+        assert value.dtype == torch.float32
+        original = model.network.state_dict()[name]
+        torch.testing.assert_close(value, original.half().float(), atol=0, rtol=0)
+    with pytest.raises(CheckpointError, match="weights_dtype 'int8' is not one of"):
+        save_policy(model, tmp_path / "bad", weights_dtype="int8")
