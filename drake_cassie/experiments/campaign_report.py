@@ -19,6 +19,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from drake_cassie import names
 from drake_cassie.paths import DIAGRAMS_DIR
 
@@ -214,6 +216,119 @@ def _cross_actor_section(analyses: Sequence[dict]) -> list[str]:
     return lines
 
 
+def _cutoff_of(data: dict) -> float:
+    return float(data["config"]["decoupling"]["cutoff_hz"])
+
+
+def chirp_fit_split(channel: dict, cutoff_hz: float) -> tuple[float | None, float | None]:
+    """Mean window fit % of the chirps (mean over seeds) below and at/above ``cutoff_hz``."""
+    summary = channel["chirps"]["summary"]
+    if summary.get("status") != "ok":
+        return None, None
+    frequency = np.asarray(summary["frequency_hz"], dtype=float)
+    fit = np.asarray([np.nan if v is None else v for v in summary["fit_percent_mean"]],
+                     dtype=float)
+
+    def mean(mask):
+        values = fit[mask & np.isfinite(fit)]
+        return float(values.mean()) if values.size else None
+    return mean(frequency < cutoff_hz), mean(frequency >= cutoff_hz)
+
+
+def _samples(data: dict):
+    return (data.get("training") or {}).get("samples")
+
+
+def stage_rows(analyses: Sequence[dict], nominal_name: str) -> list[dict]:
+    """Per actor and studied channel: training samples, fits, chirp fit below / above cutoff."""
+    rows = []
+    ordered = sorted(analyses, key=lambda d: (_samples(d) is None, _samples(d) or 0))
+    for data in ordered:
+        nominal = next((n for n in data["nominals"] if n["name"] == nominal_name), None)
+        if nominal is None:
+            continue
+        for channel in nominal["channels"]:
+            identified = channel["identification"]
+            if identified["status"] != "ok":
+                continue
+            below, above = chirp_fit_split(channel, _cutoff_of(data))
+            summary = channel["chirps"]["summary"]
+            rows.append({"actor": data["actor_name"], "channel": channel["channel"],
+                         "training": data.get("training"), "samples": _samples(data),
+                         "fit": identified["fit_percent"]["raw"],
+                         "stride_fit": identified["fit_percent"]["stride_averaged"],
+                         "below_cutoff": below, "above_cutoff": above,
+                         "cutoff_hz": summary.get("cutoff_hz_mean")
+                         if summary.get("status") == "ok" else None})
+    return rows
+
+
+def _stage_section(analyses: Sequence[dict]) -> list[str]:
+    if sum(_samples(d) is not None for d in analyses) < 2:
+        return []
+    cutoff = _cutoff_of(analyses[0])
+    lines = ["## Linearity by training stage", "",
+             "Actors ordered by the samples they were trained on (the expert and "
+             "untrained-for actors last). Fit % on the identification record (raw / "
+             f"stride-averaged) and the chirps' mean window fit % (5 Hz LP, mean over seeds) "
+             f"below and at or above f_c = {cutoff:g} Hz. The paper's cross-policy test (vy): "
+             "linear fits hold below f_c for its converged policies (about 100-400 M "
+             "samples), worst for a mid-training one (30 M).", ""]
+    nominal_names = []
+    for data in analyses:
+        nominal_names += [n["name"] for n in data["nominals"] if n["name"] not in nominal_names]
+    header = ["channel", "actor", "training", "samples", "fit %", "stride fit %",
+              f"chirp fit % < {cutoff:g} Hz", f"chirp fit % >= {cutoff:g} Hz", "cutoff (Hz)"]
+    for nominal_name in nominal_names:
+        rows = sorted(stage_rows(analyses, nominal_name),
+                      key=lambda r: names.OUTPUT_CHANNELS.index(r["channel"]))
+        table = []
+        for r in rows:
+            training = r["training"]
+            kind = ("-" if training is None else
+                    f"{training.get('algorithm', 'dagger')}"
+                    + (" + refit" if training.get("refit") else "")
+                    + (f", excitation {training['excitation_share']:g}"
+                       if training.get("excitation_share") else ""))
+            table.append([r["channel"], r["actor"], kind,
+                          "-" if r["samples"] is None else f"{r['samples']:,}",
+                          _number(r["fit"]), _number(r["stride_fit"]),
+                          _number(r["below_cutoff"]), _number(r["above_cutoff"]),
+                          _number(r["cutoff_hz"])])
+        lines += [f"### Nominal `{nominal_name}`", ""] + _table(header, table)
+    lines += ["![fit % against training samples](linearity_by_stage.png)", ""]
+    return lines
+
+
+def plot_stages(analyses: Sequence[dict], output: Path) -> Path | None:
+    """Fit % below / above the cutoff against training samples, one panel per channel
+    (first nominal); None when fewer than two actors carry training samples."""
+    if sum(_samples(d) is not None for d in analyses) < 2:
+        return None
+    from matplotlib.figure import Figure
+    nominal_name = analyses[0]["nominals"][0]["name"]
+    rows = [r for r in stage_rows(analyses, nominal_name) if r["samples"] is not None]
+    channels = [c for c in names.OUTPUT_CHANNELS if any(r["channel"] == c for r in rows)]
+    cutoff = _cutoff_of(analyses[0])
+    figure = Figure(figsize=(4.2 * len(channels), 3.4))
+    for axes, channel in zip(np.atleast_1d(figure.subplots(1, len(channels))), channels):
+        mine = sorted((r for r in rows if r["channel"] == channel), key=lambda r: r["samples"])
+        x = [r["samples"] for r in mine]
+        for key, style, label in (("below_cutoff", "o-", f"chirp < {cutoff:g} Hz"),
+                                  ("above_cutoff", "s--", f"chirp >= {cutoff:g} Hz"),
+                                  ("fit", "^:", "identification record")):
+            axes.plot(x, [np.nan if r[key] is None else r[key] for r in mine], style,
+                      label=label)
+        axes.set(xscale="log", xlabel="training samples", ylabel="fit %",
+                 title=f"{channel} (nominal {nominal_name})")
+        axes.grid(True, alpha=0.3)
+        axes.legend(fontsize=7)
+    figure.tight_layout()
+    output = Path(output)
+    figure.savefig(output, dpi=100)
+    return output
+
+
 def format_report(analyses: Sequence[dict], sources: Sequence[str] = ()) -> str:
     """The Markdown report of the analysis records (``campaign.analyze_actor``'s)."""
     lines = ["# System-identification campaign", ""]
@@ -228,6 +343,7 @@ def format_report(analyses: Sequence[dict], sources: Sequence[str] = ()) -> str:
                   f"cutoff: {definitions['cutoff_hz']}. "
                   f"{NOT_COMPUTED_CELL} = not computed (reason listed).", ""]
     lines += _cross_actor_section(analyses)
+    lines += _stage_section(analyses)
     for data in analyses:
         lines += _actor_section(data)
     return "\n".join(lines).rstrip() + "\n"
@@ -239,6 +355,7 @@ def write_report(analysis_files: Sequence[Path], output: Path) -> Path:
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     output.write_text(format_report(analyses, [str(f) for f in analysis_files]))
+    plot_stages(analyses, output.with_name("linearity_by_stage.png"))
     return output
 
 

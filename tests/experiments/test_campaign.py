@@ -417,3 +417,25 @@ def test_report_prints_the_figures_of_analysis_json(campaign_run):
     validation = _channel(campaign_run["analyses"][0], "z")["validation"]["steps"]["records"][0]
     assert f"| z | steps | 10 | {validation['fit_percent']['raw']:.2f} |" in report
     assert "fell at 0.31 s" in report and "n/c" in report
+
+
+def test_the_stage_table_orders_actors_by_training_samples(campaign_run, tmp_path):
+    """With training samples on the actors, the report gains the linearity-by-stage table
+    (fewest samples first) and its plot; the chirp split is the summary's own windows."""
+    later, earlier = (dict(a, training={"samples": n, "algorithm": "dagger", "refit": False,
+                                        "iteration": 1, "excitation_share": 0.0})
+                      for a, n in zip(campaign_run["analyses"], (900_000, 90_000)))
+    report = campaign_report.format_report([later, earlier])
+    stages = report.split("## Linearity by training stage")[1].split("\n## ")[0]
+    vy_rows = [line for line in stages.splitlines() if line.startswith("| vy |")]
+    assert [row.split("|")[4].strip() for row in vy_rows] == ["90,000", "900,000"]
+    summary = _channel(earlier, "vy")["chirps"]["summary"]
+    frequency = np.array(summary["frequency_hz"])
+    fit = np.array(summary["fit_percent_mean"], dtype=float)
+    below, above = campaign_report.chirp_fit_split(_channel(earlier, "vy"), 0.6)
+    assert below == pytest.approx(np.nanmean(fit[frequency < 0.6]))
+    assert above == pytest.approx(np.nanmean(fit[frequency >= 0.6]))
+    assert f"| {below:.2f} | {above:.2f} |" in vy_rows[0]
+    assert campaign_report.plot_stages([later, earlier], tmp_path / "stages.png").stat().st_size
+    assert "Linearity by training stage" not in campaign_report.format_report(
+        campaign_run["analyses"])  # no actor carries samples
