@@ -439,3 +439,11 @@ def test_the_stage_table_orders_actors_by_training_samples(campaign_run, tmp_pat
     assert campaign_report.plot_stages([later, earlier], tmp_path / "stages.png").stat().st_size
     assert "Linearity by training stage" not in campaign_report.format_report(
         campaign_run["analyses"])  # no actor carries samples
+
+
+def test_the_training_stages_config_studies_vy_in_five_runs():
+    config = campaign.load_config(Path(__file__).parents[2] / "models" / "campaigns"
+                                  / "training_stages.yaml")
+    tasks = campaign.campaign_tasks("expert", config, np.array(names.WALKING_COMMAND_BOX))
+    assert config.channels == ["vy"] and {t.channels for t in tasks} == {(1,)}
+    assert sorted(t.kind for t in tasks) == ["chirp"] * 3 + ["identification", "steps"]
