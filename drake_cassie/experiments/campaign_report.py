@@ -263,7 +263,7 @@ def stage_rows(analyses: Sequence[dict], nominal_name: str) -> list[dict]:
     return rows
 
 
-def _stage_section(analyses: Sequence[dict]) -> list[str]:
+def _stage_section(analyses: Sequence[dict], plot_name: str) -> list[str]:
     if sum(_samples(d) is not None for d in analyses) < 2:
         return []
     cutoff = _cutoff_of(analyses[0])
@@ -296,7 +296,7 @@ def _stage_section(analyses: Sequence[dict]) -> list[str]:
                           _number(r["below_cutoff"]), _number(r["above_cutoff"]),
                           _number(r["cutoff_hz"])])
         lines += [f"### Nominal `{nominal_name}`", ""] + _table(header, table)
-    lines += ["![fit % against training samples](linearity_by_stage.png)", ""]
+    lines += [f"![fit % against training samples]({plot_name})", ""]
     return lines
 
 
@@ -329,7 +329,8 @@ def plot_stages(analyses: Sequence[dict], output: Path) -> Path | None:
     return output
 
 
-def format_report(analyses: Sequence[dict], sources: Sequence[str] = ()) -> str:
+def format_report(analyses: Sequence[dict], sources: Sequence[str] = (), *,
+                  stage_plot: str = "report_linearity_by_stage.png") -> str:
     """The Markdown report of the analysis records (``campaign.analyze_actor``'s)."""
     lines = ["# System-identification campaign", ""]
     if sources:
@@ -343,7 +344,7 @@ def format_report(analyses: Sequence[dict], sources: Sequence[str] = ()) -> str:
                   f"cutoff: {definitions['cutoff_hz']}. "
                   f"{NOT_COMPUTED_CELL} = not computed (reason listed).", ""]
     lines += _cross_actor_section(analyses)
-    lines += _stage_section(analyses)
+    lines += _stage_section(analyses, stage_plot)
     for data in analyses:
         lines += _actor_section(data)
     return "\n".join(lines).rstrip() + "\n"
@@ -354,8 +355,10 @@ def write_report(analysis_files: Sequence[Path], output: Path) -> Path:
     analyses = [json.loads(Path(f).read_text()) for f in analysis_files]
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
-    output.write_text(format_report(analyses, [str(f) for f in analysis_files]))
-    plot_stages(analyses, output.with_name("linearity_by_stage.png"))
+    plot = output.with_name(f"{output.stem}_linearity_by_stage.png")
+    output.write_text(format_report(analyses, [str(f) for f in analysis_files],
+                                    stage_plot=plot.name))
+    plot_stages(analyses, plot)
     return output
 
 
