@@ -21,11 +21,19 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_cassie import names
+from drake_cassie import names, paper_figures
 from drake_cassie.paths import DIAGRAMS_DIR
+from drake_cassie.records import write_json_atomic
 
 DEFAULT_REPORT_FILE = DIAGRAMS_DIR / "campaign" / "report.md"
 NOT_COMPUTED_CELL = "n/c"
+
+
+PAPER_NOT_REPORTED = "-"
+
+
+def _published(value) -> str:
+    return PAPER_NOT_REPORTED if value is None else f"{value:g}"
 
 
 def _number(value, digits: int = 2) -> str:
@@ -146,21 +154,30 @@ def _chirp_section(nominal: dict, notes: _Notes) -> list[str]:
 def _decoupling_section(nominal: dict) -> list[str]:
     table = nominal["decoupling"]
     channels = table["channel_names"]
+    paper = {(a, b): (paper_figures.PAPER_DECOUPLING_FIT_PERCENT[i][j],
+                      paper_figures.PAPER_DECOUPLING_BEFORE_CUTOFF[i][j])
+             for i, a in enumerate(paper_figures.PAPER_DECOUPLING_CHANNELS)
+             for j, b in enumerate(paper_figures.PAPER_DECOUPLING_CHANNELS)}
     rows = []
     for i, name in enumerate(channels):
         cells = []
         for j in range(len(channels)):
             whole, before = table["fit_percent"][i][j], table["fit_percent_before_cutoff"][i][j]
             cells.append(f"{_number(whole)} ({_number(before)}*)")
+            published, published_before = paper.get((name, channels[j]), (None, None))
+            cells.append(_published(published) + ("" if published_before is None
+                                                   else f" ({published_before:g}*)"))
         rows.append([name] + cells)
-    header = ["fitted \\ extra chirp"] + [f"{c} chirp" for c in channels]
+    header = ["fitted \\ extra chirp"] + [h for c in channels
+                                           for h in (f"{c} chirp", "*paper*")]
     notes = [f"- ({i}, {j}) {channels[int(i)]} / {channels[int(j)]}: {reason}"
              for key, reason in sorted(table["not_computed"].items())
              for i, j in [key.split(",")]]
     scoring = "5 Hz low-passed" if table["lowpassed"] else "raw"
     return ([f"**Decoupling** (row: model fitted on its chirp alone; column: extra chirp "
              f"while scoring; diagonal: the fit itself; * before the sweep reaches "
-             f"{table['cutoff_hz']:g} Hz; chirp seed {table['seed']}, {scoring} outputs)", ""]
+             f"{table['cutoff_hz']:g} Hz; chirp seed {table['seed']}, {scoring} outputs; "
+             "*paper*: the paper's Table I, CNN policy at its own nominal)", ""]
             + _table(header, rows) + notes + ([""] if notes else []))
 
 
@@ -212,7 +229,16 @@ def _cross_actor_section(analyses: Sequence[dict]) -> list[str]:
                              _number(steps.get("raw")), _number(cutoff),
                              _yes_no(structure["is_stable"]),
                              _yes_no(structure["is_minimum_phase"])])
+            for policy in paper_figures.PUBLISHED_POLICIES:
+                published = policy.channels[channel_name]
+                rows.append([channel_name, f"*{policy.name}*", _published(published.fit_percent),
+                             _published(published.fit_percent_lp5), PAPER_NOT_REPORTED,
+                             PAPER_NOT_REPORTED, _published(published.cutoff_hz),
+                             _yes_no(published.stable), _yes_no(published.minimum_phase)])
         lines += [f"### Nominal `{nominal_name}`", ""] + _table(header, rows)
+    lines += [f"*Italic* rows: the paper's published figures ({PAPER_NOT_REPORTED} = not "
+              "reported; the paper's nominal is vx = vy = yaw rate = 0, z = 0.98 m, its "
+              "policies trained on about 400 M samples).", ""]
     return lines
 
 
@@ -350,14 +376,66 @@ def format_report(analyses: Sequence[dict], sources: Sequence[str] = (), *,
     return "\n".join(lines).rstrip() + "\n"
 
 
+REPORT_DATA_FORMAT = "drake_cassie.campaign_report"
+
+
+def _channel_figures(channel: dict) -> dict:
+    identified = channel["identification"]
+    figures = {"channel": channel["channel"], "status": identified["status"],
+               "fell_at": identified.get("fell_at")}
+    if identified["status"] == "ok":
+        fits, structure = identified["fit_percent"], identified["structure"]
+        figures.update(numerator=identified["model"]["numerator"],
+                       denominator=identified["model"]["denominator"],
+                       fit_percent=fits["raw"], fit_percent_lp5=fits["lowpassed"],
+                       fit_percent_stride=fits["stride_averaged"],
+                       stable=structure["is_stable"],
+                       minimum_phase=structure["is_minimum_phase"],
+                       dc_gain=structure["dc_gain"], bandwidth_hz=structure["bandwidth_hz"])
+    figures["validation_fit_percent"] = {
+        kind: study.get("mean", {}).get("raw") for kind, study in channel["validation"].items()}
+    figures["k_step_fit_percent"] = {
+        kind: study.get("mean", {}).get("k_step")
+        for kind, study in channel["validation"].items()}
+    summary = channel["chirps"]["summary"]
+    ok = summary.get("status") == "ok"
+    figures["cutoff_hz"] = summary.get("cutoff_hz_mean") if ok else None
+    figures["cutoff_hz_std"] = summary.get("cutoff_hz_std") if ok else None
+    return figures
+
+
+def report_data(analyses: Sequence[dict], sources: Sequence[str] = ()) -> dict:
+    """The report's figures as data: per actor its training and, per nominal, per channel
+    the transfer function and fit %, validation, cutoff, structure, and the decoupling
+    tables; the paper's published figures beside them."""
+    actors = []
+    for data in analyses:
+        nominals = []
+        for nominal in data["nominals"]:
+            decoupling = nominal.get("decoupling") or {}
+            nominals.append({
+                "name": nominal["name"], "command": nominal["command"],
+                "channels": [_channel_figures(c) for c in nominal["channels"]],
+                "decoupling": decoupling.get("fit_percent"),
+                "decoupling_before_cutoff": decoupling.get("fit_percent_before_cutoff"),
+                "decoupling_channels": decoupling.get("channel_names")})
+        actors.append({"actor": data["actor"], "actor_name": data["actor_name"],
+                       "training_samples": _samples(data), "training": data.get("training"),
+                       "nominals": nominals})
+    return {"format": REPORT_DATA_FORMAT, "version": 1, "sources": list(sources),
+            "actors": actors, "paper": paper_figures.as_dict()}
+
+
 def write_report(analysis_files: Sequence[Path], output: Path) -> Path:
-    """Read the analysis files, write the report to ``output``; returns its path."""
+    """Read the analysis files, write the report to ``output`` (Markdown), its figures
+    beside it (``<output stem>.json``) and the stage plot; returns the report's path."""
     analyses = [json.loads(Path(f).read_text()) for f in analysis_files]
+    sources = [str(f) for f in analysis_files]
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     plot = output.with_name(f"{output.stem}_linearity_by_stage.png")
-    output.write_text(format_report(analyses, [str(f) for f in analysis_files],
-                                    stage_plot=plot.name))
+    output.write_text(format_report(analyses, sources, stage_plot=plot.name))
+    write_json_atomic(output.with_suffix(".json"), report_data(analyses, sources))
     plot_stages(analyses, plot)
     return output
 

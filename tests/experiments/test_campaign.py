@@ -419,6 +419,31 @@ def test_report_prints_the_figures_of_analysis_json(campaign_run):
     assert "fell at 0.31 s" in report and "n/c" in report
 
 
+def test_report_json_holds_each_actors_figures_beside_the_papers(campaign_run):
+    """report.json (beside report.md) carries per channel the transfer function and the
+    fits as analysed, the decoupling tables, and the paper's figures; the Markdown puts the
+    paper's rows and its Table I next to ours."""
+    data = json.loads((campaign_run["root"] / "report.json").read_text())
+    assert [a["actor_name"] for a in data["actors"]] == [
+        a["actor_name"] for a in campaign_run["analyses"]]
+    for actor, analysis in zip(data["actors"], campaign_run["analyses"]):
+        for nominal, analysed in zip(actor["nominals"], analysis["nominals"]):
+            vx = next(c for c in nominal["channels"] if c["channel"] == "vx")
+            identified = analysed["channels"][0]["identification"]
+            if identified["status"] == "ok":
+                assert vx["numerator"] == identified["model"]["numerator"]
+                assert vx["fit_percent_lp5"] == identified["fit_percent"]["lowpassed"]
+                assert vx["stable"] == identified["structure"]["is_stable"]
+            assert nominal["decoupling"] == analysed["decoupling"]["fit_percent"]
+            assert len(nominal["decoupling_before_cutoff"]) == 4
+    cnn = data["paper"]["policies"][0]
+    assert cnn["channels"]["vy"]["fit_percent"] == 55.87
+    assert data["paper"]["decoupling"]["fit_percent"][0][3] == 57.98
+    report = (campaign_run["root"] / "report.md").read_text()
+    assert "| vy | *paper CNN policy* | 55.87 | 83.03 |" in report
+    assert "| 57.98 (67.88*) |" in report
+
+
 def test_the_stage_table_orders_actors_by_training_samples(campaign_run, tmp_path):
     """With training samples on the actors, the report gains the linearity-by-stage table
     (fewest samples first) and its plot; the chirp split is the summary's own windows."""
