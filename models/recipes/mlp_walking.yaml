@@ -10,7 +10,7 @@
 # (float16 weights) for the campaign's linearity-by-training-stage study.
 run_dir: runs/mlp_walking
 dagger:
-  budget_s: 6000.0          # s of iteration wall time on 2 cores
+  budget_s: 5000.0          # s of iteration wall time on 2 cores
   training:
     expert: walking
     seed: 29
