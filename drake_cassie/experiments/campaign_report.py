@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_cassie import names, paper_figures
+from drake_cassie.figures import save_figure_png
 from drake_cassie.paths import DIAGRAMS_DIR
 from drake_cassie.records import write_json_atomic
 
@@ -350,9 +351,7 @@ def plot_stages(analyses: Sequence[dict], output: Path) -> Path | None:
         axes.grid(True, alpha=0.3)
         axes.legend(fontsize=7)
     figure.tight_layout()
-    output = Path(output)
-    figure.savefig(output, dpi=100)
-    return output
+    return save_figure_png(figure, output, dpi=100)
 
 
 def format_report(analyses: Sequence[dict], sources: Sequence[str] = (), *,

@@ -70,6 +70,7 @@ import numpy as np
 
 from drake_cassie import excitation_protocol, names, paths, records, walkers
 from drake_cassie.experiments import identify
+from drake_cassie.figures import save_figure_png
 from drake_cassie.parallel import parallel_map
 from drake_cassie.sysid import metrics
 from drake_cassie.sysid.excitation import (ChannelExcitation, ChirpSpec, CompositeSchedule,
@@ -498,7 +499,7 @@ def _save_figure(figure, path: Path) -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     FigureCanvasAgg(figure)
     figure.tight_layout()
-    figure.savefig(path, dpi=90)
+    save_figure_png(figure, path, dpi=90)
     return path
 
 

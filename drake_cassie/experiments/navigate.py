@@ -62,6 +62,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_cassie import paths, records, walkers
+from drake_cassie.figures import save_figure_png
 from drake_cassie.navigation.diagram import (NavigationConfig, NavigationConfigError,
                                              MakeNavigationDiagram)
 from drake_cassie.navigation.mpc_dcbf import VALID_SOLVERS, MpcConfigError
@@ -558,8 +559,7 @@ def plot_runs(scenario, summaries, logs_list, filename: Path, safety_buffer: flo
                      fontsize=9)
         ax.legend(fontsize=6, ncol=3)
     figure.tight_layout()
-    filename.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(filename, dpi=110)
+    save_figure_png(figure, filename, dpi=110)
     plt.close(figure)
 
 
@@ -640,8 +640,7 @@ def plot_closed_loop_paths(scenario, runs, filename: Path, safety_buffer: float)
                    f"+ robot radius + {safety_buffer} m buffer")
     axes.legend(loc="lower right", fontsize=7)
     figure.tight_layout()
-    filename.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(filename, dpi=110)
+    save_figure_png(figure, filename, dpi=110)
     plt.close(figure)
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from drake_cassie import paths, walkers
 from drake_cassie.experiments.navigate import DEFAULT_RESULTS_DIR, default_margin_file
+from drake_cassie.figures import save_figure_png
 from drake_cassie.navigation.command_filter import PAPER_COMMAND_CUTOFF_FREQUENCY_HZ
 from drake_cassie.navigation.margin import MARGIN_SHAPES, drift_statistics, save_margin
 from drake_cassie.navigation.mpc_dcbf import MpcDcbfConfig, PredictionModel
@@ -49,8 +50,7 @@ def plot_drift(statistics, margin, filename: Path) -> None:
     ax_hist.hist(statistics.drifts[:, -1], bins=40)
     ax_hist.set(xlabel=f"drift at {horizon[-1]:.1f} s (m)", ylabel="windows")
     figure.tight_layout()
-    filename.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(filename, dpi=110)
+    save_figure_png(figure, filename, dpi=110)
 
 
 def main(argv=None) -> int:

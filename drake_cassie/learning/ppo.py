@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_cassie.figures import save_figure_png
 from drake_cassie.learning.walking_env import REWARD_TERMS, CassieWalkingEnv, WalkingEnvConfig
 from drake_cassie.paths import REPOSITORY_ROOT
 from drake_cassie.records import load_typed_yaml, write_json_atomic, write_torch_atomic
@@ -320,7 +321,7 @@ def plot_progress(progress: dict, path) -> None:
     bottom.set_ylabel("weighted term per step")
     bottom.legend(fontsize=7, ncol=3)
     figure.tight_layout()
-    figure.savefig(path, dpi=100)
+    save_figure_png(figure, path, dpi=100)
     plt.close(figure)
 
 

@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from drake_cassie.figures import save_figure_png
 from drake_cassie.sysid.analysis import DecouplingTable, FitVersusFrequency
 from drake_cassie.sysid.model import IdentifiedTransferFunction
 
@@ -25,8 +26,7 @@ def _save(figure: Figure, path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     FigureCanvasAgg(figure)
     figure.tight_layout()
-    figure.savefig(path, dpi=DPI)
-    return path
+    return save_figure_png(figure, path, dpi=DPI)
 
 
 def plot_measured_vs_predicted(timepts, measured, predicted, path, *, title: str = "",
