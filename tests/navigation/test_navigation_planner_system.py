@@ -112,7 +112,6 @@ def test_safe_stop_never_stays_inside_an_obstacles_clearance(planner_and_context
 def test_solver_exception_is_recorded_and_falls_back(planner_and_context, monkeypatch):
     """An exception inside the MPC is caught, recorded, and answered with a safe stop."""
     system, simulator = planner_and_context
-    context = simulator.get_mutable_context()
 
     def broken_solve(*args, **kwargs):
         raise RuntimeError("solver crashed")
