@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from drake_cassie.figures import save_figure_png
 from drake_cassie.paths import POLICIES_DIR
 from drake_cassie.policy.checkpoint import (PolicyModel, check_plant_time_step, checkpoint_stem,
                                            load_policy, save_policy)
@@ -119,7 +120,7 @@ def ship(run_dir: Path, name: str, iteration: int | None = None,
                        f"{shown_refit['train_samples']} samples")
         axes.legend()
     figure.tight_layout()
-    figure.savefig(destination / f"{name}_training.png", dpi=100)
+    save_figure_png(figure, destination / f"{name}_training.png", dpi=100)
     return destination / f"{name}.pt"
 
 
