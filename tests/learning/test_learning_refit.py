@@ -96,6 +96,8 @@ def test_ship_copies_a_refit_with_its_record(toy_run, tmp_path):
     run_config = json.loads((toy_run / "config.json").read_text())
     assert distribution["command_box"] == run_config["command_box"]
     assert distribution["excitation_share"] == run_config["excitation_share"]
+    training = shipped_model.spec.training
+    assert (training["seed"], training["refit"]["seed"]) == (run_config["seed"], 3)
     shipped = json.loads((tmp_path / "toy_training.json").read_text())
     assert shipped["refit"]["checkpoint"] == record.checkpoint
     assert shipped["shipped_iteration"] == 0 and (tmp_path / "toy_training.png").exists()
