@@ -14,10 +14,13 @@ time, outcome) and ``write_run`` stamps it with the record format, the
 package version and the time it was written.
 
 ``json_value`` turns numpy values into strict JSON; ``load_typed_yaml``
-reads a config file into its dataclass.
+reads a config file into its dataclass; ``exclusive(path)`` serialises the
+read-modify-write of a record several processes add to.
 """
 
+import contextlib
 import datetime
+import fcntl
 import io
 import json
 import math
@@ -78,6 +81,20 @@ def write_bytes_atomic(path, data: bytes) -> None:
     tmp = path.with_name(f"{path.name}.tmp{os.getpid()}")
     tmp.write_bytes(data)
     os.replace(tmp, path)
+
+
+@contextlib.contextmanager
+def exclusive(path):
+    """Hold an exclusive lock (``<path>.lock``, advisory ``flock``) while the block runs,
+    so processes that update the record at ``path`` do it one at a time."""
+    lock = Path(str(path) + ".lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock, "w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def write_json_atomic(path, data) -> None:

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from drake_cassie import names, paths, walkers
-from drake_cassie.records import json_value, write_json_atomic
+from drake_cassie.records import exclusive, json_value, write_json_atomic
 
 RECORD_FILE = paths.DIAGRAMS_DIR / "walking" / "evaluations.json"
 RECORD_FORMAT = "drake_cassie.walking_evaluations"
@@ -50,16 +50,17 @@ def add_evaluation(entry: dict, record_file: Path = RECORD_FILE) -> list[dict]:
     """Merge ``entry`` into the record (same key replaced, its fields kept where the new
     entry has none) and rewrite the report beside it; returns every entry."""
     record_file = Path(record_file)
-    entries = load_evaluations(record_file)
-    key = tuple(entry.get(k) for k in _KEY)
-    previous = next((e for e in entries if tuple(e.get(k) for k in _KEY) == key), {})
-    entries = [e for e in entries if tuple(e.get(k) for k in _KEY) != key]
-    entries.append({**previous, **entry})
-    entries.sort(key=lambda e: (e["actor"], str(e["leg_contact"]), e["actor_sha256"],
-                                e["seed"]))
-    write_json_atomic(record_file, {"format": RECORD_FORMAT, "version": 1,
-                                    "evaluations": entries})
-    write_report(entries, record_file.with_name("report.md"), record_file)
+    with exclusive(record_file):  # evaluations running side by side add one at a time
+        entries = load_evaluations(record_file)
+        key = tuple(entry.get(k) for k in _KEY)
+        previous = next((e for e in entries if tuple(e.get(k) for k in _KEY) == key), {})
+        entries = [e for e in entries if tuple(e.get(k) for k in _KEY) != key]
+        entries.append({**previous, **entry})
+        entries.sort(key=lambda e: (e["actor"], str(e["leg_contact"]), e["actor_sha256"],
+                                    e["seed"]))
+        write_json_atomic(record_file, {"format": RECORD_FORMAT, "version": 1,
+                                        "evaluations": entries})
+        write_report(entries, record_file.with_name("report.md"), record_file)
     return entries
 
 

@@ -66,3 +66,18 @@ def test_evaluate_walking_adds_its_figures_to_the_record(tmp_path):
     assert code == 0 and entry["falls"] == 0 and entry["episodes"] == 1
     assert entry["actor_sha256"] == walkers.walker_sha256("expert")
     assert entry["rmse"]["z"] is not None and entry["rmse"]["z"] < 0.05
+
+
+def _add_seed(args):
+    seed, record = args
+    walking_report.add_evaluation(_entry(seed), record)
+
+
+def test_evaluations_finishing_together_all_land(tmp_path):
+    """Evaluations run side by side (seed 0 and 1 in two processes) add their entries one
+    at a time, so none overwrites another's."""
+    from drake_cassie.parallel import parallel_map
+    record = tmp_path / "walking" / "evaluations.json"
+    seeds = list(range(6))
+    parallel_map(_add_seed, [(seed, record) for seed in seeds], workers=3)
+    assert sorted(e["seed"] for e in walking_report.load_evaluations(record)) == seeds
