@@ -2,9 +2,11 @@
 
 Each entry names the file (relative to ``models/``), its sha256, the
 command or recipe that made it, and its key figures (for identified
-models: fit % per channel, read from the file itself; for policies: the
-walking evaluation as last measured, copied from its run record). A test
-checks the manifest against the files.
+models: fit % per channel, read from the file itself; for policy weights:
+the walking evaluations of exactly those weights, read from
+``diagrams/walking/evaluations.json`` by checksum; figures kept from the
+previous manifest only while the file's sha256 is unchanged). A test checks
+the manifest against the files.
 
     python -m drake_cassie.manifest            # rewrite sha256s and model figures
     python -m drake_cassie.manifest --check    # exit 1 if a file or checksum disagrees
@@ -17,9 +19,10 @@ import sys
 from fnmatch import fnmatch
 from pathlib import Path
 
-from drake_cassie.paths import MODELS_DIR
+from drake_cassie.paths import DIAGRAMS_DIR, MODELS_DIR
 
 MANIFEST_FILE = MODELS_DIR / "MANIFEST.json"
+WALKING_EVALUATIONS_FILE = DIAGRAMS_DIR / "walking" / "evaluations.json"
 
 # What made each shipped file, by glob relative to models/ (first match wins).
 MADE_BY = (
@@ -31,8 +34,6 @@ MADE_BY = (
                                          "half its windows the identification excitation "
                                          "(seed 23) + two warm refits; its _training.json "
                                          "holds the run"),
-    ("policies/mlp_walking_undertrained*", "iteration 1 of an early MLP DAgger run (a training "
-                                           "stage for cross-policy identification)"),
     ("policies/stages/*", "a DAgger iteration or refit checkpoint of drake-cassie train "
                           "models/recipes/mlp_walking.yaml (a training stage for cross-policy "
                           "identification)"),
@@ -77,14 +78,33 @@ def model_figures(path: Path) -> dict | None:
             for c in data["channels"] if c.get("fit_percent") is not None} or None
 
 
-def build_manifest(models_dir: Path = MODELS_DIR, previous: dict | None = None) -> dict:
-    """The manifest for the files now in ``models_dir``, keeping figures recorded before."""
-    kept = {e["path"]: e for e in (previous or {}).get("files", [])}
+def policy_figures(checksum: str, evaluations_file: Path = WALKING_EVALUATIONS_FILE):
+    """Falls and RMSE per evaluation seed of the weights with this sha256, else None."""
+    if not Path(evaluations_file).is_file():
+        return None
+    entries = json.loads(Path(evaluations_file).read_text()).get("evaluations", [])
+    mine = [e for e in entries if e.get("actor_sha256") == checksum]
+    return {f"seed {e['seed']}, leg contact {e.get('leg_contact') or 'actor default'}": {
+        "episodes": e.get("episodes"), "falls": e.get("falls"),
+        "rmse": {k: round(v, 4) for k, v in e.get("rmse", {}).items()}}
+        for e in mine} or None
+
+
+def build_manifest(models_dir: Path = MODELS_DIR, previous: dict | None = None,
+                   evaluations_file: Path = WALKING_EVALUATIONS_FILE) -> dict:
+    """The manifest for the files now in ``models_dir``; figures from the files and records,
+    else kept from ``previous`` where the file is unchanged."""
+    kept = {e["sha256"]: e["figures"] for e in (previous or {}).get("files", [])
+            if e.get("figures")}
     files = []
     for path in shipped_files(models_dir):
         relative = path.relative_to(models_dir).as_posix()
-        entry = {"path": relative, "sha256": sha256(path), "made_by": made_by(relative)}
-        figures = model_figures(path) or kept.get(relative, {}).get("figures")
+        checksum = sha256(path)
+        entry = {"path": relative, "sha256": checksum, "made_by": made_by(relative)}
+        figures = (model_figures(path)
+                   or (policy_figures(checksum, evaluations_file) if path.suffix == ".pt"
+                       else None)
+                   or kept.get(checksum))
         if figures:
             entry["figures"] = figures
         files.append(entry)

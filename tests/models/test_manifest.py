@@ -24,3 +24,24 @@ def test_check_names_an_unlisted_a_missing_and_a_changed_file(tmp_path):
     assert problems == ["models/recipes/new.yaml is not in the manifest",
                         "models/recipes/gone.yaml is listed but missing",
                         "models/recipes/a.yaml: sha256 differs from the manifest's"]
+
+
+def test_policy_figures_follow_the_weights_not_the_name(tmp_path):
+    """A policy's figures are the evaluations of exactly its weights (by sha256); new weights
+    under the same name drop the old figures."""
+    (tmp_path / "models" / "policies").mkdir(parents=True)
+    weights = tmp_path / "models" / "policies" / "mlp_walking.pt"
+    weights.write_bytes(b"first")
+    evaluations = tmp_path / "evaluations.json"
+    entry = {"actor": "policy:models/policies/mlp_walking", "actor_sha256": manifest.sha256(weights),
+             "seed": 0, "leg_contact": None, "episodes": 20, "falls": 1,
+             "rmse": {"vx": 0.09812, "vy": 0.0832}}
+    evaluations.write_text(json.dumps({"evaluations": [entry]}))
+    first = manifest.build_manifest(tmp_path / "models", evaluations_file=evaluations)
+    figures = first["files"][0]["figures"]
+    assert figures == {"seed 0, leg contact actor default": {
+        "episodes": 20, "falls": 1, "rmse": {"vx": 0.0981, "vy": 0.0832}}}
+    weights.write_bytes(b"second")
+    second = manifest.build_manifest(tmp_path / "models", previous=first,
+                                     evaluations_file=evaluations)
+    assert "figures" not in second["files"][0]
