@@ -211,6 +211,8 @@ def _cross_actor_section(analyses: Sequence[dict]) -> list[str]:
     for nominal_name in nominal_names:
         rows = []
         for c, channel_name in enumerate(names.OUTPUT_CHANNELS):
+            if not any(_studies(data, channel_name) for data in analyses):
+                continue  # a campaign of a channel subset: rows only for studied channels
             for data in analyses:
                 nominal = next((n for n in data["nominals"] if n["name"] == nominal_name), None)
                 if nominal is None:
@@ -241,6 +243,11 @@ def _cross_actor_section(analyses: Sequence[dict]) -> list[str]:
               "reported; the paper's nominal is vx = vy = yaw rate = 0, z = 0.98 m, its "
               "policies trained on about 400 M samples).", ""]
     return lines
+
+
+def _studies(data: dict, channel_name: str) -> bool:
+    channels = data["config"].get("channels")
+    return channels is None or channel_name in channels
 
 
 def _cutoff_of(data: dict) -> float:

@@ -259,7 +259,9 @@ def test_a_campaign_on_vy_alone_studies_only_vy(campaign_run, tmp_path):
     full_table = _nominal(campaign_run["analyses"][0])["decoupling"]
     assert table["fit_percent"][1][1] == full_table["fit_percent"][1][1]
     assert table["fit_percent"][1][0] is None and table["fit_percent"][0][0] is None
-    assert "| vy |" in (tmp_path / "report.md").read_text()
+    report = (tmp_path / "report.md").read_text()
+    across = report.split("## Across actors")[1].split("\n## ")[0]
+    assert "| vy | expert |" in across and "| vx |" not in across  # studied channels only
     with pytest.raises(CampaignError, match="channels must be distinct names"):
         dataclasses.replace(config, channels=["vy", "pitch"]).validate()
 
