@@ -78,12 +78,16 @@ def model_figures(path: Path) -> dict | None:
             for c in data["channels"] if c.get("fit_percent") is not None} or None
 
 
-def policy_figures(checksum: str, evaluations_file: Path = WALKING_EVALUATIONS_FILE):
-    """Falls and RMSE per evaluation seed of the weights with this sha256, else None."""
+def load_walking_evaluations(evaluations_file: Path = WALKING_EVALUATIONS_FILE) -> list[dict]:
+    """The entries of the walking evaluations' record (``experiments.walking_report``)."""
     if not Path(evaluations_file).is_file():
-        return None
-    entries = json.loads(Path(evaluations_file).read_text()).get("evaluations", [])
-    mine = [e for e in entries if e.get("actor_sha256") == checksum]
+        return []
+    return json.loads(Path(evaluations_file).read_text()).get("evaluations", [])
+
+
+def policy_figures(checksum: str, evaluations: list[dict]):
+    """Falls and RMSE per evaluation seed of the weights with this sha256, else None."""
+    mine = [e for e in evaluations if e.get("actor_sha256") == checksum]
     return {f"seed {e['seed']}, leg contact {e.get('leg_contact') or 'actor default'}": {
         "episodes": e.get("episodes"), "falls": e.get("falls"),
         "rmse": {k: round(v, 4) for k, v in e.get("rmse", {}).items()}}
@@ -96,13 +100,14 @@ def build_manifest(models_dir: Path = MODELS_DIR, previous: dict | None = None,
     else kept from ``previous`` where the file is unchanged."""
     kept = {e["sha256"]: e["figures"] for e in (previous or {}).get("files", [])
             if e.get("figures")}
+    evaluations = load_walking_evaluations(evaluations_file)
     files = []
     for path in shipped_files(models_dir):
         relative = path.relative_to(models_dir).as_posix()
         checksum = sha256(path)
         entry = {"path": relative, "sha256": checksum, "made_by": made_by(relative)}
         figures = (model_figures(path)
-                   or (policy_figures(checksum, evaluations_file) if path.suffix == ".pt"
+                   or (policy_figures(checksum, evaluations) if path.suffix == ".pt"
                        else None)
                    or kept.get(checksum))
         if figures:

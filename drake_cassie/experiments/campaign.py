@@ -195,7 +195,8 @@ class ChirpStudy:
     start_frequency_hz: float = 0.0
     end_frequency_hz: float = 1.0
     amplitudes: list[float] = dataclasses.field(
-        default_factory=lambda: [0.5 * (high - low) for low, high in excitation_protocol.AMPLITUDE_RANGES])
+        default_factory=lambda: [0.5 * (high - low)
+                                 for low, high in excitation_protocol.AMPLITUDE_RANGES])
     seeds: list[int] = dataclasses.field(default_factory=lambda: [20, 21, 22])
     lead_in_jitter: float = 0.8
     window_duration: float = 10.0
@@ -414,7 +415,8 @@ class SimulationTask:
             times, values, chirp = excitation_protocol.excitation_commands(
                 self.channels[0], excitation.duration, self.seed, nominal=nominal,
                 amplitude_ranges=excitation.amplitude_ranges)
-            chirp = dataclasses.replace(chirp, start_time=chirp.start_time + excitation_protocol.LEAD_IN)
+            chirp = dataclasses.replace(
+                chirp, start_time=chirp.start_time + excitation_protocol.LEAD_IN)
         elif isinstance(excitation, ValidationExcitation):
             times, values = _validation_commands(self.channels[0], nominal, self.seed, excitation)
         else:
@@ -442,8 +444,8 @@ def _validation_commands(channel: int, nominal: np.ndarray, seed: int,
         values[:, channel] = random_ramps(timepts, amplitude_range=span, rng=rng,
                                           nominal=nominal[channel],
                                           segment_time_range=excitation.hold_time_range)
-    times = np.concatenate([[0.0], excitation_protocol.LEAD_IN + timepts, [excitation_protocol.LEAD_IN +
-                                                               excitation.duration]])
+    lead_in = excitation_protocol.LEAD_IN
+    times = np.concatenate([[0.0], lead_in + timepts, [lead_in + excitation.duration]])
     return times, np.vstack([nominal, values, values[-1]])
 
 

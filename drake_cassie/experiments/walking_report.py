@@ -97,13 +97,14 @@ def render_report(entries: list[dict], source: Path) -> str:
              "| actor | weights | plant | seed | episodes x s | falls | RMSE vx | vy | z | "
              "yaw rate | targets met | real-time factor | pushes survived |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    current = {actor: _current_checksum(actor) for actor in {e["actor"] for e in entries}}
     for e in entries:
         rmse = e.get("rmse")
         met = ("n/c" if rmse is None else
                "yes" if e["falls"] == 0 and all(rmse[c] is not None and rmse[c] <= t
                                                 for c, t in zip(names.OUTPUT_CHANNELS,
                                                                 RMSE_TARGETS)) else "no")
-        weights = ("current" if _current_checksum(e["actor"]) == e["actor_sha256"]
+        weights = ("current" if current[e["actor"]] == e["actor_sha256"]
                    else f"earlier ({e['actor_sha256'][:8]})")
         plant = ("actor's" if e["leg_contact"] is None
                  else f"leg contact {'on' if e['leg_contact'] else 'off'}")

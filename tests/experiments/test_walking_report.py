@@ -81,3 +81,22 @@ def test_evaluations_finishing_together_all_land(tmp_path):
     seeds = list(range(6))
     parallel_map(_add_seed, [(seed, record) for seed in seeds], workers=3)
     assert sorted(e["seed"] for e in walking_report.load_evaluations(record)) == seeds
+
+
+def test_an_evaluation_waits_while_another_holds_the_record(tmp_path):
+    """While one process holds the record's lock, another's entry is not written; it lands
+    as soon as the lock is released."""
+    import threading
+    import time
+
+    from drake_cassie.records import exclusive
+    record = tmp_path / "walking" / "evaluations.json"
+    walking_report.add_evaluation(_entry(0), record)
+    with exclusive(record):
+        adder = threading.Thread(target=walking_report.add_evaluation,
+                                 args=(_entry(1), record))
+        adder.start()
+        time.sleep(0.5)
+        assert [e["seed"] for e in walking_report.load_evaluations(record)] == [0]
+    adder.join(timeout=10)
+    assert [e["seed"] for e in walking_report.load_evaluations(record)] == [0, 1]

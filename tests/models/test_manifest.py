@@ -33,7 +33,8 @@ def test_policy_figures_follow_the_weights_not_the_name(tmp_path):
     weights = tmp_path / "models" / "policies" / "mlp_walking.pt"
     weights.write_bytes(b"first")
     evaluations = tmp_path / "evaluations.json"
-    entry = {"actor": "policy:models/policies/mlp_walking", "actor_sha256": manifest.sha256(weights),
+    entry = {"actor": "policy:models/policies/mlp_walking",
+             "actor_sha256": manifest.sha256(weights),
              "seed": 0, "leg_contact": None, "episodes": 20, "falls": 1,
              "rmse": {"vx": 0.09812, "vy": 0.0832}}
     evaluations.write_text(json.dumps({"evaluations": [entry]}))
