@@ -298,8 +298,11 @@ def _records(directory: Path) -> dict:
     return stored
 
 
-def _assert_same_records(left: Path, right: Path) -> None:
+def _assert_same_records(left: Path, right: Path, *, subset: bool = False) -> None:
+    """``left``'s records equal ``right``'s (with ``subset``: those ``right`` has of them)."""
     a, b = _records(left), _records(right)
+    if subset:
+        b = {key: b[key] for key in a if key in b}
     assert a.keys() == b.keys() and a
     for key in a:
         assert a[key][1] == b[key][1]
@@ -318,9 +321,11 @@ def test_local_engine_one_worker_matches_two(campaign_run, tmp_path):
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed")
 def test_ray_engine_matches_local(campaign_run, tmp_path):
-    """The ray engine (a local Ray, workers writing the records) matches the local engine."""
+    """The ray engine (a local Ray, workers writing the records) matches the local engine,
+    on one task of each kind (every task would only repeat the same path)."""
     import ray
     tasks = campaign.campaign_tasks("expert", ci_config(), np.array(names.WALKING_COMMAND_BOX))
+    tasks = list({task.kind: task for task in tasks}.values())
     ray.init(num_cpus=2, log_to_driver=False, include_dashboard=False,
              runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(sys.path)}})
     try:
@@ -328,7 +333,7 @@ def test_ray_engine_matches_local(campaign_run, tmp_path):
     finally:
         ray.shutdown()
     assert len(summary.ran) == len(tasks) and not summary.failed
-    _assert_same_records(tmp_path / "expert", campaign_run["results"] / "expert")
+    _assert_same_records(tmp_path / "expert", campaign_run["results"] / "expert", subset=True)
 
 
 def test_rerun_simulates_nothing_and_resumes_a_lost_record(campaign_run):
