@@ -16,6 +16,7 @@ The run lives in ``run_dir``::
     state.pt             policy and optimiser state, torch RNG (a resume
                          point, loaded with weights_only=True)
     stages/ppo_<samples> WalkingPolicy checkpoints at the stage sample counts
+                         (also kept, float16, in ``stage_destination``)
     final                the WalkingPolicy checkpoint of the last update
     progress.png         return and its components against samples
 
@@ -60,6 +61,10 @@ class PpoConfig:
       critic_warmup_samples: samples with the actor frozen.
       checkpoint_samples: save state.pt at least this often (samples).
       stage_samples: sample counts at which a stage checkpoint is kept.
+      stage_destination: where each stage checkpoint is also kept for study
+        (relative to the repository; float16 weights, named
+        ``<stage_name>_<samples, 7 digits>``); empty: only in ``run_dir``.
+      stage_name: the stem of those checkpoints.
       threads: torch threads of the learner.
     """
 
@@ -82,6 +87,8 @@ class PpoConfig:
     checkpoint_samples: int = 20_000
     stage_samples: list[int] = dataclasses.field(
         default_factory=lambda: [300_000, 1_000_000, 3_000_000, 10_000_000])
+    stage_destination: str = ""
+    stage_name: str = "mlp_walking_ppo"
     threads: int = 1
 
     def validate(self) -> None:
@@ -222,6 +229,21 @@ class PpoRun:
                                    plant_time_step=self.base.spec.plant_time_step)
         return save_policy(PolicyModel(spec, network), path)
 
+    def keep_stages(self) -> list[Path]:
+        """Every stage checkpoint of the run, kept in ``stage_destination`` (float16) unless
+        it is there already; returns the kept sidecars' paths."""
+        from drake_cassie.policy.checkpoint import load_policy, save_policy
+        if not self.config.stage_destination:
+            return []
+        destination = REPOSITORY_ROOT / self.config.stage_destination
+        kept = []
+        for stage in self.progress["stages"]:
+            path = destination / f"{self.config.stage_name}_{stage['samples']:07d}"
+            if not path.with_suffix(".json").exists():
+                save_policy(load_policy(stage["checkpoint"]), path, weights_dtype="float16")
+            kept.append(path.with_suffix(".json"))
+        return kept
+
     # -- training --
     def train(self, max_wall_s: float | None = None) -> dict:
         """Train until ``total_samples`` (or ``max_wall_s`` of wall time this call)."""
@@ -290,10 +312,12 @@ class PpoRun:
                     self.progress["stages"].append({"target": stage,
                                                     "samples": self.progress["samples"],
                                                     "checkpoint": str(path)})
+                    self.keep_stages()
             if (self.progress["samples"] // config.checkpoint_samples
                     != (self.progress["samples"] - per_update) // config.checkpoint_samples):
                 self._save_state()
         self._save_state()
+        self.keep_stages()
         self.export(self.run_dir / "final")
         plot_progress(self.progress, self.run_dir / "progress.png")
         return self.progress

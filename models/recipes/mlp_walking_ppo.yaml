@@ -3,7 +3,8 @@
 # closed loop a low-order linear system?" is asked of an RL policy.
 #     drake-cassie finetune models/recipes/mlp_walking_ppo.yaml [--max-wall-s S]
 # The run resumes from runs/mlp_walking_ppo/state.pt when rerun; stage
-# checkpoints go to runs/mlp_walking_ppo/stages/ppo_<samples>.
+# checkpoints go to runs/mlp_walking_ppo/stages/ppo_<samples> and, float16, to
+# models/policies/stages/mlp_walking_ppo_<samples> for the campaign.
 run_dir: runs/mlp_walking_ppo
 seed: 31
 total_samples: 10000000
@@ -20,6 +21,8 @@ action_std: 0.1              # fixed, in the network's normalised action units
 critic_warmup_samples: 100000
 checkpoint_samples: 20000
 stage_samples: [300000, 1000000, 3000000, 10000000]
+stage_destination: models/policies/stages
+stage_name: mlp_walking_ppo
 env:
   policy: models/policies/mlp_walking
   time_step: 0.002           # s, training plant (evaluated on Cassie's 0.5 ms plant)

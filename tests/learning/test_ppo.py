@@ -49,7 +49,8 @@ def test_the_actor_starts_as_the_checkpoint_and_warm_up_leaves_it(tmp_path):
 
 
 def test_a_run_resumes_and_exports_stage_checkpoints(tmp_path):
-    config = small_config(tmp_path / "run", total_samples=96)
+    config = small_config(tmp_path / "run", total_samples=96,
+                          stage_destination=str(tmp_path / "stages"), stage_name="ppo_test")
     run = PpoRun(config)
     try:
         first = run.train()
@@ -72,6 +73,12 @@ def test_a_run_resumes_and_exports_stage_checkpoints(tmp_path):
     assert final.spec.training["algorithm"].startswith("PPO")
     assert final.spec.training["samples"] == 128
     assert (tmp_path / "run" / "progress.png").stat().st_size > 0
+    # Each stage is also kept for study, in float16, named by its sample count.
+    kept = sorted(p.name for p in (tmp_path / "stages").glob("*.json"))
+    assert kept == ["ppo_test_0000064.json", "ppo_test_0000128.json"]
+    stage = load_policy(tmp_path / "stages" / "ppo_test_0000128")
+    rounded = final.network.mlp[0].weight.detach().to(torch.float16).float()
+    assert torch.equal(stage.network.mlp[0].weight.detach(), rounded)
 
 
 def test_a_resumed_run_must_keep_its_seed(tmp_path):
