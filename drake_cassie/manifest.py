@@ -34,6 +34,9 @@ MADE_BY = (
                                          "half its windows the identification excitation "
                                          "(seed 23) + two warm refits; its _training.json "
                                          "holds the run"),
+    ("policies/stages/mlp_walking_ppo_*", "a PPO stage checkpoint of drake-cassie finetune "
+                                          "models/recipes/mlp_walking_ppo.yaml (a training "
+                                          "stage for cross-policy identification)"),
     ("policies/stages/*", "a DAgger iteration or refit checkpoint of drake-cassie train "
                           "models/recipes/mlp_walking.yaml (a training stage for cross-policy "
                           "identification)"),

@@ -273,10 +273,17 @@ def _samples(data: dict):
     return (data.get("training") or {}).get("samples")
 
 
+def _algorithm(training: dict | None) -> str:
+    """The training algorithm of a stage (DAgger unless its sidecar names another)."""
+    return (training or {}).get("algorithm") or "dagger"
+
+
 def stage_rows(analyses: Sequence[dict], nominal_name: str) -> list[dict]:
     """Per actor and studied channel: training samples, fits, chirp fit below / above cutoff."""
     rows = []
-    ordered = sorted(analyses, key=lambda d: (_samples(d) is None, _samples(d) or 0))
+    ordered = sorted(analyses, key=lambda d: (_samples(d) is None,
+                                              _algorithm(d.get("training")) != "dagger",
+                                              _samples(d) or 0))
     for data in ordered:
         nominal = next((n for n in data["nominals"] if n["name"] == nominal_name), None)
         if nominal is None:
@@ -302,8 +309,9 @@ def _stage_section(analyses: Sequence[dict], plot_name: str) -> list[str]:
         return []
     cutoff = _cutoff_of(analyses[0])
     lines = ["## Linearity by training stage", "",
-             "Actors ordered by the samples they were trained on (the expert and "
-             "untrained-for actors last). Fit % on the identification record (raw / "
+             "Actors ordered by training algorithm and the samples they were trained on "
+             "(a PPO stage's samples are its fine-tuning samples, on top of its starting "
+             "policy's; the expert and untrained-for actors last). Fit % on the identification record (raw / "
              f"stride-averaged) and the chirps' mean window fit % (5 Hz LP, mean over seeds) "
              f"below and at or above f_c = {cutoff:g} Hz. The paper's cross-policy test (vy): "
              "linear fits hold below f_c for its converged policies (about 100-400 M "
@@ -320,7 +328,7 @@ def _stage_section(analyses: Sequence[dict], plot_name: str) -> list[str]:
         for r in rows:
             training = r["training"]
             kind = ("-" if training is None else
-                    f"{training.get('algorithm', 'dagger')}"
+                    f"{_algorithm(training)}"
                     + (" + refit" if training.get("refit") else "")
                     + (f", excitation {training['excitation_share']:g}"
                        if training.get("excitation_share") else ""))
@@ -346,13 +354,19 @@ def plot_stages(analyses: Sequence[dict], output: Path) -> Path | None:
     cutoff = _cutoff_of(analyses[0])
     figure = Figure(figsize=(4.2 * len(channels), 3.4))
     for axes, channel in zip(np.atleast_1d(figure.subplots(1, len(channels))), channels):
-        mine = sorted((r for r in rows if r["channel"] == channel), key=lambda r: r["samples"])
-        x = [r["samples"] for r in mine]
-        for key, style, label in (("below_cutoff", "o-", f"chirp < {cutoff:g} Hz"),
-                                  ("above_cutoff", "s--", f"chirp >= {cutoff:g} Hz"),
-                                  ("fit", "^:", "identification record")):
-            axes.plot(x, [np.nan if r[key] is None else r[key] for r in mine], style,
-                      label=label)
+        algorithms = sorted({_algorithm(r["training"]) for r in rows},
+                            key=lambda a: (a != "dagger", a))
+        for number, algorithm in enumerate(algorithms):
+            mine = sorted((r for r in rows if r["channel"] == channel
+                           and _algorithm(r["training"]) == algorithm),
+                          key=lambda r: r["samples"])
+            x = [r["samples"] for r in mine]
+            prefix = "" if len(algorithms) == 1 else f"{algorithm.split()[0]}: "
+            for key, style, label in (("below_cutoff", "o-", f"chirp < {cutoff:g} Hz"),
+                                      ("above_cutoff", "s--", f"chirp >= {cutoff:g} Hz"),
+                                      ("fit", "^:", "identification record")):
+                axes.plot(x, [np.nan if r[key] is None else r[key] for r in mine], style,
+                          color=f"C{number}", label=prefix + label)
         axes.set(xscale="log", xlabel="training samples", ylabel="fit %",
                  title=f"{channel} (nominal {nominal_name})")
         axes.grid(True, alpha=0.3)

@@ -471,6 +471,13 @@ def test_the_stage_table_orders_actors_by_training_samples(campaign_run, tmp_pat
     assert campaign_report.plot_stages([later, earlier], tmp_path / "stages.png").stat().st_size
     assert "Linearity by training stage" not in campaign_report.format_report(
         campaign_run["analyses"])  # no actor carries samples
+    # A PPO stage (its samples are fine-tuning samples) follows the DAgger stages.
+    ppo = dict(earlier, training=dict(earlier["training"], samples=300_000,
+                                      algorithm="PPO (stable-baselines3)"))
+    rows = campaign_report.stage_rows([ppo, later, earlier], "project")
+    assert [(r["samples"], r["training"]["algorithm"]) for r in rows if r["channel"] == "vy"] \
+        == [(90_000, "dagger"), (900_000, "dagger"), (300_000, "PPO (stable-baselines3)")]
+    assert campaign_report.plot_stages([ppo, later, earlier], tmp_path / "both.png").stat().st_size
 
 
 def test_the_training_stages_config_studies_vy_in_five_runs():
