@@ -19,10 +19,10 @@ import sys
 from fnmatch import fnmatch
 from pathlib import Path
 
-from drake_cassie.paths import DIAGRAMS_DIR, MODELS_DIR
+from drake_cassie.experiments import walking_report
+from drake_cassie.paths import MODELS_DIR
 
 MANIFEST_FILE = MODELS_DIR / "MANIFEST.json"
-WALKING_EVALUATIONS_FILE = DIAGRAMS_DIR / "walking" / "evaluations.json"
 
 # What made each shipped file, by glob relative to models/ (first match wins).
 MADE_BY = (
@@ -81,13 +81,6 @@ def model_figures(path: Path) -> dict | None:
             for c in data["channels"] if c.get("fit_percent") is not None} or None
 
 
-def load_walking_evaluations(evaluations_file: Path = WALKING_EVALUATIONS_FILE) -> list[dict]:
-    """The entries of the walking evaluations' record (``experiments.walking_report``)."""
-    if not Path(evaluations_file).is_file():
-        return []
-    return json.loads(Path(evaluations_file).read_text()).get("evaluations", [])
-
-
 def policy_figures(checksum: str, evaluations: list[dict]):
     """Falls and RMSE per evaluation seed of the weights with this sha256, else None."""
     mine = [e for e in evaluations if e.get("actor_sha256") == checksum]
@@ -98,12 +91,12 @@ def policy_figures(checksum: str, evaluations: list[dict]):
 
 
 def build_manifest(models_dir: Path = MODELS_DIR, previous: dict | None = None,
-                   evaluations_file: Path = WALKING_EVALUATIONS_FILE) -> dict:
+                   evaluations_file: Path = walking_report.RECORD_FILE) -> dict:
     """The manifest for the files now in ``models_dir``; figures from the files and records,
     else kept from ``previous`` where the file is unchanged."""
     kept = {e["sha256"]: e["figures"] for e in (previous or {}).get("files", [])
             if e.get("figures")}
-    evaluations = load_walking_evaluations(evaluations_file)
+    evaluations = walking_report.load_evaluations(evaluations_file)
     files = []
     for path in shipped_files(models_dir):
         relative = path.relative_to(models_dir).as_posix()

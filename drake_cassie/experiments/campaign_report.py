@@ -311,7 +311,8 @@ def _stage_section(analyses: Sequence[dict], plot_name: str) -> list[str]:
     lines = ["## Linearity by training stage", "",
              "Actors ordered by training algorithm and the samples they were trained on "
              "(a PPO stage's samples are its fine-tuning samples, on top of its starting "
-             "policy's; the expert and untrained-for actors last). Fit % on the identification record (raw / "
+             "policy's; the expert and untrained-for actors last). Fit % on the "
+             "identification record (raw / "
              f"stride-averaged) and the chirps' mean window fit % (5 Hz LP, mean over seeds) "
              f"below and at or above f_c = {cutoff:g} Hz. The paper's cross-policy test (vy): "
              "linear fits hold below f_c for its converged policies (about 100-400 M "

@@ -3,6 +3,7 @@
 import json
 
 from drake_cassie import manifest
+from drake_cassie.experiments import walking_report
 
 
 def test_manifest_matches_the_shipped_files():
@@ -37,7 +38,8 @@ def test_policy_figures_follow_the_weights_not_the_name(tmp_path):
              "actor_sha256": manifest.sha256(weights),
              "seed": 0, "leg_contact": None, "episodes": 20, "falls": 1,
              "rmse": {"vx": 0.09812, "vy": 0.0832}}
-    evaluations.write_text(json.dumps({"evaluations": [entry]}))
+    evaluations.write_text(json.dumps({"format": walking_report.RECORD_FORMAT, "version": 1,
+                                       "evaluations": [entry]}))
     first = manifest.build_manifest(tmp_path / "models", evaluations_file=evaluations)
     figures = first["files"][0]["figures"]
     assert figures == {"seed 0, leg contact actor default": {
