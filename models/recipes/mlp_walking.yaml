@@ -6,8 +6,9 @@
 # Commands are random box draws held 2.5 s (a quarter of the channels at a
 # box edge); no window of the identification excitation (a clean subject
 # for system identification). The stages step keeps the DAgger iterations
-# nearest 10 %, 30 % and 100 % of the final samples and the first refit
-# (float16 weights) for the campaign's linearity-by-training-stage study.
+# nearest 10 %, 30 % and 100 % of the final samples (float16 weights) for the
+# campaign's linearity-by-training-stage study; the shipped policy is the
+# refitted last stage.
 run_dir: runs/mlp_walking
 dagger:
   budget_s: 5000.0          # s of iteration wall time on 2 cores
@@ -53,4 +54,4 @@ ship:
 stages:
   destination: models/policies/stages
   sample_fractions: [0.1, 0.3, 1.0]
-  refits: true
+  refits: false
