@@ -274,7 +274,8 @@ def make_actor_factory(config: WalkerConfig | str) -> tuple[ActorFactory, Cassie
     """Actor factory ``make_actor(plant)`` of a Cassie walker and the plant config it acts through.
 
     The expert: ``WalkingController`` on ``walking_cassie_config()``; a
-    policy: ``WalkingPolicy`` on the plant of its sidecar (time step, PD gains).
+    policy: ``WalkingPolicy`` on the plant of its sidecar (time step, PD gains,
+    leg-leg contact).
     """
     config = parse_walker_spec(config)
     if isinstance(config, ExpertWalkerConfig):
@@ -292,6 +293,7 @@ def make_actor_factory(config: WalkerConfig | str) -> tuple[ActorFactory, Cassie
         cassie_config = CassieConfig(pd_gains=gains) if gains else CassieConfig()
         if spec.plant_time_step:
             cassie_config.time_step = spec.plant_time_step
+        cassie_config.leg_contact = spec.plant_leg_contact
         return policy_actor(model), cassie_config
     raise WalkerSpecError(f"'{walker_spec(config)}' is not a Cassie walker; it has no actor. "
                           f"Actors are: ['expert', 'policy:<checkpoint>']")

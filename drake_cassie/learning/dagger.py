@@ -269,7 +269,8 @@ def new_policy_spec(plant, config: TrainingConfig, architecture: str | None = No
                           gait_period=config.gait_period, network=network,
                           command_slew_limits=expert_command_slew_limits(config.expert),
                           heading_error_limit=expert_heading_error_limit(config.expert),
-                          tracking_integrals=expert_tracking_integrals(config.expert))
+                          tracking_integrals=expert_tracking_integrals(config.expert),
+                          leg_contact=config.cassie.leg_contact)
 
 
 def load_run_config(run_dir: Path) -> TrainingConfig:
@@ -320,6 +321,7 @@ def run_training(config: TrainingConfig, run_dir: Path, *, progress: bool = True
             # The run's checkpoints run on the run's plant, whatever step the start was
             # trained on (ship's record keeps the starting run's config and progress).
             model.spec.plant_time_step = config.cassie.time_step
+            model.spec.plant_leg_contact = config.cassie.leg_contact
         else:
             model = make_policy(new_policy_spec(plant, config), seed=config.seed)
         optimizer = torch.optim.Adam(model.network.parameters(), lr=config.learning_rate)

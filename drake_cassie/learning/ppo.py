@@ -226,7 +226,8 @@ class PpoRun:
             "ppo": {k: v for k, v in dataclasses.asdict(self.config).items() if k != "env"},
         }
         spec = dataclasses.replace(self.base.spec, training=training,
-                                   plant_time_step=self.base.spec.plant_time_step)
+                                   plant_time_step=self.base.spec.plant_time_step,
+                                   plant_leg_contact=self.config.env.leg_contact)
         return save_policy(PolicyModel(spec, network), path)
 
     def keep_stages(self) -> list[Path]:

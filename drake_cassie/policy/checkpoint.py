@@ -64,6 +64,8 @@ class PolicySpec:
         keeps the training one).
       pd_gains: joint-side [kp (N*m/rad), kd (N*m*s/rad)] per motor joint the
         policy was trained with (its actions only mean something through them).
+      plant_leg_contact: the legs collided with each other in the plant it was
+        trained on (``CassieConfig.leg_contact``); its walkers run on that plant.
       training: provenance (expert, samples, iteration, seed, ...).
     """
 
@@ -74,6 +76,7 @@ class PolicySpec:
     policy_period: float = 0.03
     plant_time_step: float | None = None
     pd_gains: dict[str, list[float]] | None = None
+    plant_leg_contact: bool = False
     training: dict[str, Any] = dataclasses.field(default_factory=dict)
 
 
@@ -110,8 +113,9 @@ def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
                    observation: ObservationConfig | None = None,
                    command_slew_limits=None,
                    heading_error_limit: float | None = None,
-                   tracking_integrals=None) -> PolicySpec:
-    """A spec for a new policy of ``plant``: default normalisation, the plant's gains and posture.
+                   tracking_integrals=None, leg_contact: bool = False) -> PolicySpec:
+    """A spec for a new policy of ``plant``: default normalisation, the plant's gains and posture;
+    ``leg_contact`` is the plant's ``CassieConfig.leg_contact``.
 
     The CNN architecture sees ENCODER_HISTORY_DURATION = 2 s of history
     (floor(2 s / policy_period) pairs: 66 at 0.03 s, as in the paper); the
@@ -130,7 +134,8 @@ def spec_for_plant(plant: MultibodyPlant, architecture: str = "mlp", *,
     return PolicySpec(network=network, observation=observation,
                       normalization=Normalization.default(nominal),
                       nominal_motor_positions=nominal, policy_period=policy_period,
-                      plant_time_step=plant.time_step(), pd_gains=plant_pd_gains(plant))
+                      plant_time_step=plant.time_step(), pd_gains=plant_pd_gains(plant),
+                      plant_leg_contact=leg_contact)
 
 
 def make_policy(spec: PolicySpec, *, seed: int | None = None) -> PolicyModel:
@@ -199,7 +204,8 @@ def save_policy(model: PolicyModel, path: str | os.PathLike, *,
         "observation": layout_description(spec.observation),
         "normalization": spec.normalization.to_dict(),
         "nominal_motor_positions": np.asarray(spec.nominal_motor_positions, float).tolist(),
-        "plant": {"time_step": spec.plant_time_step, "pd_gains": spec.pd_gains},
+        "plant": {"time_step": spec.plant_time_step, "pd_gains": spec.pd_gains,
+                  "leg_contact": spec.plant_leg_contact},
         "training": spec.training,
     }
     try:
@@ -286,10 +292,15 @@ def read_spec(path: str | os.PathLike) -> PolicySpec:
                     or not np.all(np.isfinite(np.asarray(gains, dtype=float)))):
                 raise CheckpointError(f"checkpoint sidecar {sidecar_path}: 'plant.pd_gains."
                                       f"{joint}' should be finite [kp, kd], received {gains}")
+    # Absent in checkpoints written before leg-leg contact: the plant had none.
+    leg_contact = plant.get("leg_contact", False)
+    if not isinstance(leg_contact, bool):
+        raise CheckpointError(f"checkpoint sidecar {sidecar_path}: 'plant.leg_contact' should "
+                              f"be true or false, received {leg_contact!r}")
     return PolicySpec(network=network, observation=observation, normalization=normalization,
                       nominal_motor_positions=nominal, policy_period=period,
                       plant_time_step=plant.get("time_step"), pd_gains=pd_gains,
-                      training=data.get("training", {}))
+                      plant_leg_contact=leg_contact, training=data.get("training", {}))
 
 
 def load_policy(path: str | os.PathLike) -> PolicyModel:

@@ -51,6 +51,7 @@ def test_the_actor_starts_as_the_checkpoint_and_warm_up_leaves_it(tmp_path):
 def test_a_run_resumes_and_exports_stage_checkpoints(tmp_path):
     config = small_config(tmp_path / "run", total_samples=96,
                           stage_destination=str(tmp_path / "stages"), stage_name="ppo_test")
+    config.env.leg_contact = True  # the actor then walks on the leg-contact plant
     run = PpoRun(config)
     try:
         first = run.train()
@@ -72,6 +73,7 @@ def test_a_run_resumes_and_exports_stage_checkpoints(tmp_path):
     final = load_policy(tmp_path / "run" / "final")
     assert final.spec.training["algorithm"].startswith("PPO")
     assert final.spec.training["samples"] == 128
+    assert final.spec.plant_leg_contact is True
     assert (tmp_path / "run" / "progress.png").stat().st_size > 0
     # Each stage is also kept for study, in float16, named by its sample count.
     kept = sorted(p.name for p in (tmp_path / "stages").glob("*.json"))
@@ -79,6 +81,7 @@ def test_a_run_resumes_and_exports_stage_checkpoints(tmp_path):
     stage = load_policy(tmp_path / "stages" / "ppo_test_0000128")
     rounded = final.network.mlp[0].weight.detach().to(torch.float16).float()
     assert torch.equal(stage.network.mlp[0].weight.detach(), rounded)
+    assert stage.spec.plant_leg_contact is True
 
 
 def test_a_resumed_run_must_keep_its_seed(tmp_path):

@@ -92,8 +92,9 @@ def test_corrupted_weights_are_rejected(plant, tmp_path):
      "'pelvis_orientation_in_heading': expected units '-', received 'deg'"),
     (lambda d: d["nominal_motor_positions"].pop(), "'nominal_motor_positions' should be 10"),
     (lambda d: d["observation"].update(history_length=3), "'history': expected size 132"),
+    (lambda d: d["plant"].update(leg_contact="yes"), "'plant.leg_contact' should be true or"),
 ], ids=["missing-gait-period", "missing-policy-period", "wrong-size", "non-finite",
-        "units", "nominal", "history-length"])
+        "units", "nominal", "history-length", "leg-contact"])
 def test_mismatched_sidecar_names_the_field(plant, tmp_path, edit, message):
     """A missing field, a wrong size or a non-finite value in the sidecar is named in the error."""
     _, sidecar = _saved(plant, tmp_path)
@@ -175,3 +176,17 @@ def test_half_precision_checkpoint_is_the_rounded_network(plant, tmp_path):
         torch.testing.assert_close(value, original.half().float(), atol=0, rtol=0)
     with pytest.raises(CheckpointError, match="weights_dtype 'int8' is not one of"):
         save_policy(model, tmp_path / "bad", weights_dtype="int8")
+
+
+def test_the_training_plant_s_leg_contact_travels_with_the_checkpoint(plant, tmp_path):
+    """A policy trained with leg-leg contact walks on that plant; a sidecar written before
+    the field existed means a plant without it."""
+    from drake_cassie.walkers import make_actor_factory
+    model = _tiny_policy(plant)
+    model.spec.plant_leg_contact = True
+    sidecar = save_policy(model, tmp_path / "legs")
+    assert read_spec(sidecar).plant_leg_contact is True
+    assert make_actor_factory(f"policy:{tmp_path / 'legs'}")[1].leg_contact is True
+    _edit_sidecar(sidecar, lambda d: d["plant"].pop("leg_contact"))
+    assert read_spec(sidecar).plant_leg_contact is False
+    assert make_actor_factory(f"policy:{tmp_path / 'legs'}")[1].leg_contact is False
