@@ -21,7 +21,8 @@ The run lives in ``run_dir``::
     progress.png         return and its components against samples
 
 Rerunning the recipe resumes from ``state.pt``: the optimiser, policy and
-torch RNG are restored, and the environments are re-seeded from the
+torch RNG are restored (a recipe changed in anything but its sample counts,
+stage destination and threads is refused unless ``allow_config_change``), and the environments are re-seeded from the
 recipe's seed and the sample count, so a resumed run is reproducible (it is
 not bit-identical to an uninterrupted one: the environments' episodes
 restart at the resume point).
@@ -42,6 +43,30 @@ from drake_cassie.paths import REPOSITORY_ROOT
 from drake_cassie.records import load_typed_yaml, write_json_atomic, write_torch_atomic
 
 import torch  # after pydrake (Drake issue 12073)
+
+# Recipe fields a resumed run may change without asking: how far it goes and where its
+# records go, not what it learns.
+RESUMABLE_CHANGES = ("total_samples", "checkpoint_samples", "stage_samples",
+                     "stage_destination", "stage_name", "threads")
+
+
+class PpoFault(RuntimeError):
+    """Training stopped on a fault (a non-finite observation or reward); the run's last
+    good checkpoint (state.pt) is kept."""
+
+
+def _recorded_config(config: "PpoConfig") -> dict:
+    return {k: v for k, v in dataclasses.asdict(config).items() if k not in RESUMABLE_CHANGES}
+
+
+def _flatten(data: dict, prefix: str = "") -> dict:
+    flat = {}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
 
 
 @dataclasses.dataclass
@@ -150,7 +175,7 @@ def copy_actor_into_network(policy, network) -> None:
 class PpoRun:
     """One fine-tuning run (see the module docstring)."""
 
-    def __init__(self, config: PpoConfig):
+    def __init__(self, config: PpoConfig, *, allow_config_change: bool = False):
         from stable_baselines3 import PPO
         from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
         from drake_cassie.policy.checkpoint import load_policy
@@ -161,7 +186,7 @@ class PpoRun:
         torch.set_num_threads(config.threads)
         policy_path = REPOSITORY_ROOT / config.env.policy
         self.base = load_policy(policy_path)
-        self.progress = self._read_progress()
+        self.progress = self._read_progress(allow_config_change)
         samples = self.progress["samples"]
         env_config = dataclasses.replace(config.env, policy=str(policy_path))
         makers = [_make_env(env_config, config.seed * 1_000_003 + samples + i)
@@ -191,16 +216,34 @@ class PpoRun:
         self.model.num_timesteps = samples
 
     # -- records --
-    def _read_progress(self) -> dict:
+    def _read_progress(self, allow_config_change: bool) -> dict:
         path = self.run_dir / "progress.json"
-        if path.exists():
-            progress = json.loads(path.read_text())
-            if progress.get("seed") != self.config.seed:
-                raise ValueError(f"{path} belongs to a run with seed {progress.get('seed')}; "
-                                 f"this recipe's seed is {self.config.seed}: use another run_dir")
-            return progress
-        return {"seed": self.config.seed, "samples": 0, "updates": 0, "wall_time_s": 0.0,
-                "starting_policy": self.config.env.policy, "rollouts": [], "stages": []}
+        recorded = _recorded_config(self.config)
+        if not path.exists():
+            return {"seed": self.config.seed, "samples": 0, "updates": 0, "wall_time_s": 0.0,
+                    "starting_policy": self.config.env.policy, "config": recorded,
+                    "config_changes": [], "rollouts": [], "stages": []}
+        progress = json.loads(path.read_text())
+        if progress.get("seed") != self.config.seed:
+            raise ValueError(f"{path} belongs to a run with seed {progress.get('seed')}; "
+                             f"this recipe's seed is {self.config.seed}: use another run_dir")
+        stored = _flatten(json.loads(json.dumps(progress.get("config", recorded))))
+        requested = _flatten(json.loads(json.dumps(recorded)))
+        changed = sorted(k for k in stored.keys() | requested.keys()
+                         if stored.get(k) != requested.get(k))
+        if changed and not allow_config_change:
+            details = "; ".join(f"{k}: run has {stored.get(k)!r}, recipe {requested.get(k)!r}"
+                                for k in changed)
+            raise ValueError(f"{path}: the recipe differs from the run's ({details}); resume "
+                             f"with the same recipe, allow the change "
+                             f"(--allow-config-change), or use another run_dir")
+        if changed:  # allowed: recorded at once
+            progress.setdefault("config_changes", []).append(
+                {"samples": progress["samples"], "fields": changed})
+            progress["config"] = recorded
+            write_json_atomic(path, progress)
+        progress["config"] = recorded
+        return progress
 
     def _save_state(self) -> None:
         policy = self.model.policy
@@ -255,9 +298,16 @@ class PpoRun:
         counters = {"steps": 0, "episodes": 0, "falls": 0, "return": 0.0}
         returns = np.zeros(config.num_envs)
 
+        state_path = self.run_dir / "state.pt"
+
         class Record(BaseCallback):
             def _on_step(self) -> bool:
                 for i, info in enumerate(self.locals["infos"]):
+                    if "non_finite" in info:  # before the step reaches a PPO update
+                        raise PpoFault(
+                            f"sample {self.num_timesteps}: environment {i} returned a "
+                            f"non-finite {info['non_finite']}; training stopped, the last "
+                            f"good checkpoint {state_path} is kept")
                     for name, value in info["reward_terms"].items():
                         terms_sum[name] += value
                     returns[i] += self.locals["rewards"][i]
@@ -358,15 +408,25 @@ def main(argv=None) -> int:
     parser.add_argument("recipe", help="PPO recipe YAML, e.g. models/recipes/mlp_walking_ppo.yaml")
     parser.add_argument("--max-wall-s", type=float, default=None,
                         help="stop (resumable) after this much wall time, s")
+    parser.add_argument("--allow-config-change", action="store_true",
+                        help="resume a run although the recipe changed (recorded in "
+                             "progress.json's config_changes)")
     args = parser.parse_args(argv)
     try:
         config = load_ppo_config(args.recipe)
     except (FileNotFoundError, ValueError, RuntimeError) as error:
         print(f"drake-cassie finetune: error: {error}", file=sys.stderr)
         return 2
-    run = PpoRun(config)
+    try:
+        run = PpoRun(config, allow_config_change=args.allow_config_change)
+    except ValueError as error:
+        print(f"drake-cassie finetune: error: {error}", file=sys.stderr)
+        return 2
     try:
         progress = run.train(args.max_wall_s)
+    except PpoFault as fault:
+        print(f"drake-cassie finetune: {fault}", file=sys.stderr)
+        return 1
     finally:
         run.close()
     print(f"samples {progress['samples']}, wall time {progress['wall_time_s']:.0f} s, "

@@ -48,6 +48,7 @@ from drake_cassie import names
 from drake_cassie.diagrams import AddMotorTargetsToCassie
 from drake_cassie.learning.config import CommandBox
 from drake_cassie.policy.checkpoint import load_policy
+from drake_cassie.policy.observation import layout_description
 from drake_cassie.policy.walking_policy import PolicyTick, WalkingPolicy
 from drake_cassie.robot.cassie_plant import AddCassie, CassieConfig, JointPdGains
 from drake_cassie.robot.fall_detection import FallDetected, FallMonitor, pelvis_tilt
@@ -193,6 +194,8 @@ class CassieWalkingEnv(gymnasium.Env):
         self._motor_velocity_index = [plant.GetJointByName(j).velocity_start()
                                       for j in names.MOTOR_JOINTS]
         size = spec.observation.observation_size
+        self._observation_fields = [(f["name"], f["offset"], f["size"])
+                                    for f in layout_description(spec.observation)["fields"]]
         self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (size,), np.float32)
         limit = self.config.action_limit
         self.action_space = gymnasium.spaces.Box(-limit, limit, (len(self._action_mean),),
@@ -290,15 +293,38 @@ class CassieWalkingEnv(gymnasium.Env):
         terms = reward_terms(self.config.reward, errors)
         self._previous_targets = targets
         info.update(reward_terms=terms, measured_outputs=self._measured_outputs())
+        next_tick = tick if kind == "end" else payload
+        observation = self.normalise_observation(next_tick.observation)
+        fault = self.non_finite_field(observation, terms)
+        if fault is not None:  # the episode ends; the learner stops on info["non_finite"]
+            self._stop_after_fault(kind)
+            info.update(non_finite=fault, reward_terms={n: 0.0 for n in REWARD_TERMS})
+            return np.zeros_like(observation), 0.0, True, False, info
         if kind == "end":  # no tick left in the episode
             self._thread.join()
-            return (self.normalise_observation(tick.observation), float(sum(terms.values())),
-                    False, True, info)
+            return observation, float(sum(terms.values())), False, True, info
         self._tick = payload
         truncated = (self._tick.ticks + 1) * self.policy_period > \
             self.config.episode_duration + 1e-9
-        return (self.normalise_observation(self._tick.observation), float(sum(terms.values())),
-                False, truncated, info)
+        return observation, float(sum(terms.values())), False, truncated, info
+
+    def non_finite_field(self, observation: np.ndarray, terms: dict[str, float]) -> str | None:
+        """'observation field <name>' or 'reward term <name>' of the first non-finite value
+        (normalised observation, reward terms), or None when every value is finite."""
+        for name, offset, size in self._observation_fields:
+            if not np.all(np.isfinite(observation[offset:offset + size])):
+                return f"observation field '{name}'"
+        for name, value in terms.items():
+            if not math.isfinite(value):
+                return f"reward term '{name}'"
+        return None
+
+    def _stop_after_fault(self, kind: str) -> None:
+        if kind == "end":
+            self._thread.join()
+            self._thread = None
+        else:
+            self._stop_episode()
 
     def close(self) -> None:
         self._stop_episode()

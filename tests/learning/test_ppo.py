@@ -2,6 +2,7 @@
 a run resumes from its state, and the result is a WalkingPolicy checkpoint."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -9,7 +10,8 @@ import torch
 
 pytest.importorskip("stable_baselines3")
 
-from drake_cassie.learning.ppo import PpoConfig, PpoRun, load_ppo_config  # noqa: E402
+from drake_cassie.learning import walking_env  # noqa: E402
+from drake_cassie.learning.ppo import PpoConfig, PpoFault, PpoRun, load_ppo_config  # noqa: E402
 from drake_cassie.learning.walking_env import WalkingEnvConfig  # noqa: E402
 from drake_cassie.paths import POLICIES_DIR, REPOSITORY_ROOT  # noqa: E402
 from drake_cassie.policy.checkpoint import load_policy  # noqa: E402
@@ -84,7 +86,7 @@ def test_a_run_resumes_and_exports_stage_checkpoints(tmp_path):
     assert stage.spec.plant_leg_contact is True
 
 
-def test_a_resumed_run_must_keep_its_seed(tmp_path):
+def test_a_resumed_run_refuses_a_changed_recipe_unless_asked(tmp_path):
     run = PpoRun(small_config(tmp_path / "run", total_samples=32))
     try:
         run.train()
@@ -92,6 +94,34 @@ def test_a_resumed_run_must_keep_its_seed(tmp_path):
         run.close()
     with pytest.raises(ValueError, match="seed"):
         PpoRun(small_config(tmp_path / "run", seed=5))
+    with pytest.raises(ValueError, match="learning_rate: run has 3e-05, recipe 0.001"):
+        PpoRun(small_config(tmp_path / "run", learning_rate=1e-3))
+    # How far it trains may change; what it learns only when asked, and it is recorded.
+    PpoRun(small_config(tmp_path / "run", total_samples=64)).close()
+    PpoRun(small_config(tmp_path / "run", learning_rate=1e-3), allow_config_change=True).close()
+    changes = json.loads((tmp_path / "run" / "progress.json").read_text())["config_changes"]
+    assert changes == [{"samples": 32, "fields": ["learning_rate"]}]
+
+
+def test_a_non_finite_reward_stops_the_run_and_keeps_the_last_checkpoint(tmp_path, monkeypatch):
+    run = PpoRun(small_config(tmp_path / "run", total_samples=32))
+    try:
+        run.train()
+    finally:
+        run.close()
+    state = (tmp_path / "run" / "state.pt").read_bytes()
+    original = walking_env.reward_terms
+    monkeypatch.setattr(walking_env, "reward_terms",
+                        lambda *args: {**original(*args), "torque": float("nan")})
+    resumed = PpoRun(small_config(tmp_path / "run", total_samples=64))
+    try:
+        with pytest.raises(PpoFault, match="sample 33: environment 0 returned a non-finite "
+                                           "reward term 'torque'"):
+            resumed.train()
+    finally:
+        resumed.close()
+    assert (tmp_path / "run" / "state.pt").read_bytes() == state
+    assert json.loads((tmp_path / "run" / "progress.json").read_text())["samples"] == 32
 
 
 def test_the_shipped_recipe_loads_and_bad_values_are_named(tmp_path):

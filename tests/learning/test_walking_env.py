@@ -79,3 +79,15 @@ def test_reward_weights_must_sum_to_one():
 def test_a_cnn_policy_is_refused():
     with pytest.raises(ValueError, match="CNN-encoder policy"):
         CassieWalkingEnv(WalkingEnvConfig(policy=str(POLICIES_DIR / "cnn_walking")))
+
+
+def test_a_non_finite_observation_or_reward_is_named(env):
+    """The first non-finite value is named by its observation field or reward term."""
+    observation = np.zeros(env.observation_space.shape, np.float32)
+    terms = {name: 0.1 for name in REWARD_TERMS}
+    assert env.non_finite_field(observation, terms) is None
+    offsets = {name: offset for name, offset, _ in env._observation_fields}
+    observation[offsets["motor_positions"] + 3] = np.nan
+    assert env.non_finite_field(observation, terms) == "observation field 'motor_positions'"
+    assert env.non_finite_field(np.zeros_like(observation), {**terms, "vy": np.inf}) == \
+        "reward term 'vy'"
