@@ -19,6 +19,7 @@ read-modify-write of a record several processes add to.
 """
 
 import contextlib
+import dataclasses
 import datetime
 import fcntl
 import io
@@ -69,9 +70,38 @@ def load_typed_yaml(path, schema, what: str, error: type = ValueError):
     try:
         value = yaml_load_typed(schema=schema, filename=str(path))
     except RuntimeError as exception:
-        raise error(f"{what} {path}: {exception}") from None
+        unknown = _unknown_fields(path, schema)
+        raise error(f"{what} {path}: {unknown or exception}") from None
     value.validate()
     return value
+
+
+def _unknown_fields(path: Path, schema) -> str | None:
+    """'unknown field(s) ... at <where>; valid fields there: [...]' for the first mapping of
+    the YAML file whose keys its dataclass does not have, or None."""
+    import typing
+    from pydrake.common.yaml import yaml_load_file
+    try:
+        data = yaml_load_file(str(path))
+    except Exception:  # a file Drake could not parse: its own message stands
+        return None
+
+    def walk(data, schema, where):
+        if not (dataclasses.is_dataclass(schema) and isinstance(data, dict)):
+            return None
+        fields = {f.name: f for f in dataclasses.fields(schema)}
+        unknown = sorted(set(data) - set(fields))
+        if unknown:
+            place = f" in '{where}'" if where else ""
+            return f"unknown field(s) {unknown}{place}; valid fields there: {sorted(fields)}"
+        hints = typing.get_type_hints(schema)
+        for key, value in data.items():
+            found = walk(value, hints.get(key), f"{where}.{key}" if where else key)
+            if found:
+                return found
+        return None
+
+    return walk(data, schema, "")
 
 
 def write_bytes_atomic(path, data: bytes) -> None:

@@ -131,3 +131,10 @@ def test_the_shipped_recipe_loads_and_bad_values_are_named(tmp_path):
         dataclasses.replace(config, action_std=0.0).validate()
     with pytest.raises(FileNotFoundError, match="does not exist"):
         load_ppo_config(tmp_path / "missing.yaml")
+    recipe = (REPOSITORY_ROOT / "models" / "recipes" / "mlp_walking_ppo.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(recipe.replace("  leg_contact: true\n", "  leg_contact: true\n  reward:\n"
+                                  "    speed: {weight: 0.1, scale: 0.2}\n"))
+    with pytest.raises(ValueError, match=r"unknown field\(s\) \['speed'\] in 'env.reward'; "
+                                         r"valid fields there: \['action_rate', 'foot_slip'"):
+        load_ppo_config(bad)
