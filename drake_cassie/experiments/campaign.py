@@ -976,6 +976,34 @@ def actor_training(actor: str) -> dict | None:
             "excitation_share": distribution.get("excitation_share")}
 
 
+CAMPAIGN_PARTS = ("identification", "validation", "chirps", "chirp pairs")
+
+
+def campaign_part(task: SimulationTask) -> str:
+    """Which part of the campaign a simulation serves (:data:`CAMPAIGN_PARTS`)."""
+    if task.kind == "identification":
+        return "identification"
+    if task.kind in VALIDATION_KINDS:
+        return "validation"
+    return "chirps" if len(task.channels) == 1 else "chirp pairs"
+
+
+def simulation_cost(results: Path, tasks: Sequence[SimulationTask]) -> dict:
+    """Per part: records found, simulated s and wall s (summed over the workers that ran
+    them), read from the records' sidecars."""
+    parts = {part: {"runs": 0, "simulated_s": 0.0, "wall_s": 0.0} for part in CAMPAIGN_PARTS}
+    for task in tasks:
+        if not record_exists(results, task):
+            continue
+        stem = record_stem(results, task)
+        sidecar = json.loads(stem.with_name(stem.name + ".json").read_text())
+        part = parts[campaign_part(task)]
+        part["runs"] += 1
+        part["simulated_s"] += float(sidecar.get("duration") or 0.0)
+        part["wall_s"] += float(sidecar.get("wall_time") or 0.0)
+    return parts
+
+
 def analyze_actor(results: Path, actor: str, config: CampaignConfig,
                   tasks: Sequence[SimulationTask]) -> dict:
     """The analysis record of one actor from its records (missing ones: not computed)."""
@@ -998,7 +1026,8 @@ def analyze_actor(results: Path, actor: str, config: CampaignConfig,
                          "low-frequency level"},
         "config": dataclasses.asdict(config),
         "simulations": {"tasks": len(records), "missing": sorted(k for k, v in records.items()
-                                                                 if not v)},
+                                                                 if not v),
+                        "parts": simulation_cost(results, tasks)},
         "nominals": [analyze_nominal(results, nominal, tasks, config)
                      for nominal in config.nominals]})
 

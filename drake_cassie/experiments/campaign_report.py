@@ -182,11 +182,26 @@ def _decoupling_section(nominal: dict) -> list[str]:
             + _table(header, rows) + notes + ([""] if notes else []))
 
 
+def _cost_section(parts: dict | None) -> list[str]:
+    """Simulation cost per campaign part (absent in analyses written before it was kept)."""
+    if not parts:
+        return []
+    rows = [[part, str(v["runs"]), f"{v['simulated_s']:.0f}", f"{v['wall_s']:.0f}"]
+            for part, v in parts.items()]
+    total = {key: sum(v[key] for v in parts.values()) for key in ("runs", "simulated_s", "wall_s")}
+    rows.append(["**all**", str(total["runs"]), f"{total['simulated_s']:.0f}",
+                 f"{total['wall_s']:.0f}"])
+    return (["**Simulation cost** per part (wall s summed over the workers: on 2 cores the "
+             "campaign takes about half)", ""]
+            + _table(["part", "runs", "simulated s", "wall s"], rows))
+
+
 def _actor_section(data: dict) -> list[str]:
     horizon = data["config"]["validation"]["prediction_horizon_steps"]
     lines = [f"## {data['actor_name']}", "", f"Actor `{data['actor']}`; records in "
              f"`{data['records']}` ({data['simulations']['tasks']} simulations, "
              f"{len(data['simulations']['missing'])} missing).", ""]
+    lines += _cost_section(data["simulations"].get("parts"))
     notes = _Notes()
     for nominal in data["nominals"]:
         command = ", ".join(f"{v:g}" for v in nominal["command"])

@@ -320,6 +320,24 @@ def test_local_engine_one_worker_matches_two(campaign_run, tmp_path):
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed")
+def test_the_analysis_counts_the_simulation_cost_of_each_part(campaign_run):
+    """Per part, the records' simulated and wall seconds (the fake run takes 1 s of wall)."""
+    parts = campaign_run["analyses"][0]["simulations"]["parts"]
+    config = ci_config()
+    nominals, channels = len(config.nominals), len(config.channel_indices)
+    assert parts["identification"]["runs"] == nominals * channels
+    assert parts["validation"]["runs"] == nominals * channels * len(config.validation.kinds)
+    assert parts["chirps"]["runs"] == nominals * channels * len(config.chirps.seeds)
+    assert parts["chirp pairs"]["runs"] == nominals * channels * (channels - 1) // 2
+    for part in parts.values():
+        assert part["wall_s"] == pytest.approx(1.0 * part["runs"])
+    # The paper's nominal falls at once (fake): its identification records end early.
+    assert 0 < parts["identification"]["simulated_s"] < nominals * channels * (
+        config.identification.duration + 10.0)
+    report = (campaign_run["root"] / "report.md").read_text()
+    assert "**Simulation cost** per part" in report and "| chirp pairs |" in report
+
+
 def test_ray_engine_matches_local(campaign_run, tmp_path):
     """The ray engine (a local Ray, workers writing the records) matches the local engine,
     on one task of each kind (every task would only repeat the same path)."""
