@@ -93,7 +93,8 @@ def render_report(entries: list[dict], source: Path) -> str:
              "standing; RMSE of 1 s averages after 1 s of settling against the command. "
              "Targets: 0 falls, RMSE vx 0.10 m/s, vy 0.08 m/s, z 0.02 m, yaw rate 0.10 rad/s. "
              "Plant: the actor's own unless stated (`leg contact on/off`). Weights: `current` "
-             "if the checksum is the file's today, else an earlier version of that name.", "",
+             "if the checksum is the file's today, else an earlier version of that name "
+             "(or a file no longer in the tree).", "",
              "| actor | weights | plant | seed | episodes x s | falls | RMSE vx | vy | z | "
              "yaw rate | targets met | real-time factor | pushes survived |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -105,6 +106,7 @@ def render_report(entries: list[dict], source: Path) -> str:
                                                 for c, t in zip(names.OUTPUT_CHANNELS,
                                                                 RMSE_TARGETS)) else "no")
         weights = ("current" if current[e["actor"]] == e["actor_sha256"]
+                   else "file removed" if current[e["actor"]] is None and e["actor_sha256"]
                    else f"earlier ({e['actor_sha256'][:8]})")
         plant = ("actor's" if e["leg_contact"] is None
                  else f"leg contact {'on' if e['leg_contact'] else 'off'}")

@@ -377,26 +377,39 @@ class PpoRun:
         self.env.close()
 
 
-def plot_progress(progress: dict, path) -> None:
-    """Reward per step and its components against samples (PNG)."""
+def plot_progress(progress: dict, path, *, bin_samples: int = 20_000) -> None:
+    """Reward per step, its weighted components and the share of episodes that fell,
+    averaged over bins of ``bin_samples`` environment samples, against samples (PNG)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     rollouts = progress["rollouts"]
     if not rollouts:
         return
-    samples = [r["samples"] for r in rollouts]
-    figure, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
-    top.plot(samples, [r["reward_per_step"] for r in rollouts], label="reward per step")
+    bins: dict[int, list[dict]] = {}
+    for record in rollouts:
+        bins.setdefault(record["samples"] // bin_samples, []).append(record)
+    groups = [bins[key] for key in sorted(bins)]
+    samples = [np.mean([r["samples"] for r in group]) for group in groups]
+
+    def mean(value):
+        return [np.mean([value(r) for r in group]) for group in groups]
+
+    figure, (top, middle, bottom) = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+    top.plot(samples, mean(lambda r: r["reward_per_step"]))
     top.set_ylabel("reward per step")
-    top.legend()
+    top.set_title(f"PPO fine-tuning (means over {bin_samples:,} samples)")
     for name in REWARD_TERMS:
-        bottom.plot(samples, [r["reward_terms_per_step"][name] for r in rollouts], label=name)
+        middle.plot(samples, mean(lambda r: r["reward_terms_per_step"][name]), label=name)
+    middle.set_ylabel("weighted term per step")
+    middle.legend(fontsize=7, ncol=3)
+    falls = [sum(r["falls"] for r in group) / max(sum(r["episodes"] for r in group), 1)
+             for group in groups]
+    bottom.plot(samples, falls)
+    bottom.set_ylabel("episodes that fell")
     bottom.set_xlabel("environment samples")
-    bottom.set_ylabel("weighted term per step")
-    bottom.legend(fontsize=7, ncol=3)
     figure.tight_layout()
-    save_figure_png(figure, path, dpi=100)
+    save_figure_png(figure, path, dpi=80)
     plt.close(figure)
 
 

@@ -48,6 +48,11 @@ def test_pushes_join_the_episodes_entry_and_older_weights_are_marked(tmp_path):
     walking_report.add_evaluation(older, record)
     report = (tmp_path / "report.md").read_text()
     assert "earlier (00000000)" in report and "60 N 10/10" in report
+    gone = dict(_entry(0), actor=f"policy:{tmp_path / 'removed'}", actor_sha256="1" * 64)
+    walking_report.add_evaluation(gone, record)
+    row = next(line for line in (tmp_path / "report.md").read_text().splitlines()
+               if "removed" in line)
+    assert "| file removed |" in row
 
 
 def test_a_record_of_another_format_is_refused(tmp_path):
