@@ -8,9 +8,8 @@ The tasks are the campaign's validation step records (one per seed, vx channel,
 project nominal) of ``--duration`` simulated s each, on Cassie's standard 0.5 ms
 plant: each is a whole walking simulation, so the work is what a campaign
 spends its time on. Each engine writes the records to its own temporary folder;
-Ray starts locally with as many CPUs as workers before each of its timings, and
-each Ray worker imports the simulation code once first (start-up and this
-warm-up are printed apart: a campaign of 38 simulations pays them once). Printed: wall time per engine, Ray's speedup from 1 to 2 workers
+Ray starts locally with as many CPUs as workers before each of its timings
+(its start-up is printed apart). Printed: wall time per engine, Ray's speedup from 1 to 2 workers
 (target >= 1.8x) and Ray's overhead against the local pool at 2 workers
 (target <= 10 %). Run it on idle cores.
 """
@@ -39,16 +38,6 @@ def validation_tasks(actor: str, count: int, duration: float) -> list[campaign.S
                                             duration=duration))
     tasks = campaign.campaign_tasks(actor, config, np.array(names.WALKING_COMMAND_BOX))
     return [task for task in tasks if task.kind == "steps"]
-
-
-def _warm_up() -> float:
-    """Import the simulation code in this (Ray worker) process; hold the worker briefly so
-    that each worker gets one of these tasks."""
-    import importlib
-    start = time.perf_counter()
-    importlib.import_module("drake_cassie.experiments.walking_runs")
-    time.sleep(1.0)
-    return time.perf_counter() - start
 
 
 def timed(tasks, engine: str, workers: int) -> float:
@@ -90,16 +79,11 @@ def main(argv=None) -> int:
                  runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(sys.path)}})
         started = time.perf_counter() - start
         try:
-            start = time.perf_counter()
-            remote = ray.remote(num_cpus=1)(_warm_up)
-            ray.get([remote.remote() for _ in range(workers)])
-            warmed = time.perf_counter() - start
             ray_walls[workers] = timed(tasks, "ray", workers)
         finally:
             ray.shutdown()
         print(f"ray, {workers} worker{'s' if workers > 1 else ' '}:        "
-              f"{ray_walls[workers]:7.1f} s (start-up {started:.1f} s and worker warm-up "
-              f"{warmed:.1f} s apart)")
+              f"{ray_walls[workers]:7.1f} s (start-up {started:.1f} s apart)")
     one, two = ray_walls[1], ray_walls[2]
     speedup, overhead = one / two, two / local - 1.0
     print(f"ray speedup 1 -> 2 workers: {speedup:.2f}x (target >= 1.8x: "
