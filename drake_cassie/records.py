@@ -89,8 +89,8 @@ def _unknown_fields(path: Path, schema) -> str | None:
     def walk(data, schema, where):
         if not (dataclasses.is_dataclass(schema) and isinstance(data, dict)):
             return None
-        fields = {f.name: f for f in dataclasses.fields(schema)}
-        unknown = sorted(set(data) - set(fields))
+        fields = {f.name for f in dataclasses.fields(schema)}
+        unknown = sorted(set(data) - fields)
         if unknown:
             place = f" in '{where}'" if where else ""
             return f"unknown field(s) {unknown}{place}; valid fields there: {sorted(fields)}"
@@ -101,7 +101,10 @@ def _unknown_fields(path: Path, schema) -> str | None:
                 return found
         return None
 
-    return walk(data, schema, "")
+    try:
+        return walk(data, schema, "")
+    except (NameError, TypeError):  # unresolvable annotations: Drake's message stands
+        return None
 
 
 def write_bytes_atomic(path, data: bytes) -> None:
@@ -186,11 +189,17 @@ def write_run(stem, arrays: dict, sidecar: dict, *, compressed: bool = False) ->
     write_json_atomic(sidecar_path, {"record": stamp, **sidecar})
 
 
+def read_run_sidecar(stem) -> dict:
+    """The sidecar of the run record at ``stem``, without its stamp (no arrays read)."""
+    sidecar = json.loads(_run_paths(stem)[1].read_text())
+    sidecar.pop("record", None)
+    return sidecar
+
+
 def read_run(stem) -> tuple[dict, dict]:
     """``(arrays, sidecar)`` of the run record at ``stem`` (sidecar without its stamp)."""
-    arrays_path, sidecar_path = _run_paths(stem)
-    sidecar = json.loads(sidecar_path.read_text())
-    sidecar.pop("record", None)
+    arrays_path = _run_paths(stem)[0]
+    sidecar = read_run_sidecar(stem)
     with np.load(arrays_path) as data:
         arrays = {name: data[name] for name in data.files}
     return arrays, sidecar

@@ -84,8 +84,8 @@ from drake_cassie import excitation_protocol, names, paths, walkers
 from drake_cassie.experiments import identify
 from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
 from drake_cassie.parallel import parallel_map
-from drake_cassie.records import (complex_list, json_value, load_typed_yaml, run_finished,
-                                  write_json_atomic)
+from drake_cassie.records import (complex_list, json_value, load_typed_yaml,
+                                  read_run_sidecar, run_finished, write_json_atomic)
 from drake_cassie.sysid import analysis, metrics
 from drake_cassie.sysid.errors import FitFailedError, SysidDataError
 from drake_cassie.sysid.excitation import (ChannelExcitation, ChirpSpec, Excitation,
@@ -995,8 +995,7 @@ def simulation_cost(results: Path, tasks: Sequence[SimulationTask]) -> dict:
     for task in tasks:
         if not record_exists(results, task):
             continue
-        stem = record_stem(results, task)
-        sidecar = json.loads(stem.with_name(stem.name + ".json").read_text())
+        sidecar = read_run_sidecar(record_stem(results, task))
         part = parts[campaign_part(task)]
         part["runs"] += 1
         part["simulated_s"] += float(sidecar.get("duration") or 0.0)

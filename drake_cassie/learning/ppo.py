@@ -18,14 +18,15 @@ The run lives in ``run_dir``::
     stages/ppo_<samples> WalkingPolicy checkpoints at the stage sample counts
                          (also kept, float16, in ``stage_destination``)
     final                the WalkingPolicy checkpoint of the last update
-    progress.png         return and its components against samples
+    progress.png         return, its components and the share of episodes that
+                         fell against samples
 
 Rerunning the recipe resumes from ``state.pt``: the optimiser, policy and
 torch RNG are restored (a recipe changed in anything but its sample counts,
-stage destination and threads is refused unless ``allow_config_change``), and the environments are re-seeded from the
-recipe's seed and the sample count, so a resumed run is reproducible (it is
-not bit-identical to an uninterrupted one: the environments' episodes
-restart at the resume point).
+stage destination and threads is refused unless ``allow_config_change``),
+and the environments are re-seeded from the recipe's seed and the sample
+count, so a resumed run is reproducible (it is not bit-identical to an
+uninterrupted one: the environments' episodes restart at the resume point).
 """
 
 import dataclasses
@@ -227,6 +228,7 @@ class PpoRun:
         if progress.get("seed") != self.config.seed:
             raise ValueError(f"{path} belongs to a run with seed {progress.get('seed')}; "
                              f"this recipe's seed is {self.config.seed}: use another run_dir")
+        # A run recorded before its recipe was kept is taken as made by this one.
         stored = _flatten(json.loads(json.dumps(progress.get("config", recorded))))
         requested = _flatten(json.loads(json.dumps(recorded)))
         changed = sorted(k for k in stored.keys() | requested.keys()
@@ -237,12 +239,11 @@ class PpoRun:
             raise ValueError(f"{path}: the recipe differs from the run's ({details}); resume "
                              f"with the same recipe, allow the change "
                              f"(--allow-config-change), or use another run_dir")
+        progress["config"] = recorded
         if changed:  # allowed: recorded at once
             progress.setdefault("config_changes", []).append(
                 {"samples": progress["samples"], "fields": changed})
-            progress["config"] = recorded
             write_json_atomic(path, progress)
-        progress["config"] = recorded
         return progress
 
     def _save_state(self) -> None:

@@ -311,6 +311,8 @@ class CassieWalkingEnv(gymnasium.Env):
     def non_finite_field(self, observation: np.ndarray, terms: dict[str, float]) -> str | None:
         """'observation field <name>' or 'reward term <name>' of the first non-finite value
         (normalised observation, reward terms), or None when every value is finite."""
+        if np.all(np.isfinite(observation)) and all(map(math.isfinite, terms.values())):
+            return None
         for name, offset, size in self._observation_fields:
             if not np.all(np.isfinite(observation[offset:offset + size])):
                 return f"observation field '{name}'"
