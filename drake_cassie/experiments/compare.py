@@ -25,10 +25,9 @@ Reported per channel (on the excited channel's own run, from
 * fit % of the surrogate against Cassie, free run and after a 5 Hz
   zero-phase low-pass of Cassie's output (the paper's scoring), and on the
   chirp segment alone, next to the fit % the model file records (free run
-  on the identification record). The surrogate's outputs are the diagram's
-  plus the model's ``provenance["output_offset"]`` (the constant the fit
-  estimated and identification scores with; ``SurrogateWalker`` itself
-  leaves it out, reported as ``fit_percent_without_offset`` in the JSON).
+  on the identification record). The surrogate includes the model's output
+  offsets (the constant the fit estimated and identification scores with);
+  ``fit_percent_without_offset`` in the JSON scores it with them removed.
 * drift of the surrogate from Cassie in planar position (m) and yaw (rad)
   after 2 s windows started every 0.25 s, each from Cassie's state: the
   surrogate's pose [x, y, yaw] is set to Cassie's pose at the window start
@@ -255,12 +254,6 @@ def _run_channel(job) -> str:
 
 # ----- scoring --------------------------------------------------------------------
 
-def output_offsets(model: IdentifiedMimoModel) -> np.ndarray:
-    """(4,) the constant each channel's fit estimated (``provenance["output_offset"]``)."""
-    return np.array([float(c.provenance.get("output_offset", 0.0) or 0.0)
-                     for c in model.channels])
-
-
 def scored_mask(timepts, fell_at: float | None, start: float = FIT_START) -> np.ndarray:
     """Samples from ``start`` s up to the fall (or the end)."""
     timepts = np.asarray(timepts, dtype=float)
@@ -305,7 +298,7 @@ def kalman_state_estimates(model: IdentifiedMimoModel, dt: float, commands,
                                                          steady_state_of)
     Ad, Bd, Cd, M, _ = steady_state_kalman_gain(model, KalmanFilterConfig(period=dt))
     commands = np.asarray(commands, dtype=float)
-    measured = np.asarray(outputs, dtype=float) - output_offsets(model)
+    measured = np.asarray(outputs, dtype=float) - model.output_offsets
     estimates = np.empty((commands.shape[0], model.num_states))
     x_post = steady_state_of(model, commands[0])
     estimates[0] = x_post
@@ -346,7 +339,7 @@ def window_drifts(model: IdentifiedMimoModel, timepts, commands, states, poses_w
     if starts.size == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0)
     Ad, Bd, Cd, _ = model.discretize(dt)
-    offsets = output_offsets(model)
+    offsets = model.output_offsets
     x = states[starts].copy()
     pose = poses[starts].copy()
 
@@ -405,15 +398,15 @@ def compare_channel(run: SideBySideRun, model: IdentifiedMimoModel, channel: int
                     chirp: ChirpSpec) -> ChannelComparison:
     """Fit % and 2 s drift of the surrogate on one channel's run (see the module docstring)."""
     mask = scored_mask(run.time, run.fell_at)
-    offsets = output_offsets(model)
+    offsets = model.output_offsets
     identification_fit = model.channels[channel].fit_percent
     fits = {"fit_percent": None, "fit_percent_lowpassed": None, "fit_percent_chirp": None}
     without_offset = None
     if mask.sum() * LOG_PERIOD > 2.0:
         measured = run.closed_loop_outputs[mask, channel]
         surrogate = run.surrogate_outputs[mask, channel]
-        fits = channel_fits(run.time[mask], measured, surrogate + offsets[channel], chirp=chirp)
-        without_offset = metrics.fit_percent(measured, surrogate)
+        fits = channel_fits(run.time[mask], measured, surrogate, chirp=chirp)
+        without_offset = metrics.fit_percent(measured, surrogate - offsets[channel])
     end = run.time[-1] if run.fell_at is None else min(run.fell_at, run.time[-1])
     position, yaw = np.zeros(0), np.zeros(0)
     if run.time.size > 2:
@@ -453,7 +446,6 @@ def write_plots(runs, comparisons, model: IdentifiedMimoModel, chirps, stem: str
                 directory: Path) -> list[Path]:
     from matplotlib.figure import Figure
     directory.mkdir(parents=True, exist_ok=True)
-    offsets = output_offsets(model)
     written = []
     for channel, (run, comparison, chirp) in enumerate(zip(runs, comparisons, chirps)):
         figure = Figure(figsize=(9.0, 3.4))
@@ -467,7 +459,7 @@ def write_plots(runs, comparisons, model: IdentifiedMimoModel, chirps, stem: str
                       color="k", lw=0.9, label=f"Cassie, {LOWPASS_CUTOFF_HZ:g} Hz low-pass")
         fit = comparison.fits["fit_percent"]
         label = "surrogate" + ("" if fit is None else f" (fit {fit:.1f} %)")
-        axes.plot(t, run.surrogate_outputs[:, channel] + offsets[channel], color="C0", lw=1.0,
+        axes.plot(t, run.surrogate_outputs[:, channel], color="C0", lw=1.0,
                   label=label)
         axes.axvspan(chirp.start_time, chirp.end_time, color="C1", alpha=0.08,
                      label=f"chirp 0-{chirp.end_frequency_hz:g} Hz")

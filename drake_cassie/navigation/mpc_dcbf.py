@@ -186,14 +186,17 @@ class MpcDcbfConfig:
 class PredictionModel:
     """The planner's linear model: surrogate + command filter + yaw integrator, ZOH.
 
-    Continuous-time state s = [x_model (n), u_filtered (4, if filtered), yaw]:
+    Continuous-time state s = [x_model (n), u_filtered (4, if filtered), one, yaw]:
 
         d/dt x_model    = A x_model + B u_filtered
         d/dt u_filtered = (u - u_filtered) / tau        (tau from the cutoff)
-        d/dt yaw        = C_yaw_rate x_model
+        d/dt one        = 0                             (held at 1)
+        d/dt yaw        = C_yaw_rate x_model + c_yaw_rate one
 
     discretised with a zero-order hold on u at ``time_step``. Outputs
-    y = [vx, vy, z, yaw_rate] = C_y s.
+    y = [vx, vy, z, yaw_rate] = C x_model + c one = C_y s, with c the model's
+    output offsets (``IdentifiedMimoModel.output_offsets``): the constant
+    state keeps every output constraint and the kinematics linear in s.
 
     Args:
         model: identified 4-channel model [vx, vy, z, yaw_rate], D = 0.
@@ -212,10 +215,12 @@ class PredictionModel:
             raise ValueError(f"expected a 4-input model; received {m} inputs")
         self.num_model_states = n
         self.num_filter_states = 4 if filter_cutoff_hz is not None else 0
-        self.num_states = n + self.num_filter_states + 1
+        self.num_states = n + self.num_filter_states + 2
         self.yaw_index = self.num_states - 1
+        self.one_index = self.num_states - 2
         self.model_slice = slice(0, n)
         self.filter_slice = slice(n, n + self.num_filter_states)
+        offsets = model.output_offsets
         ns = self.num_states
         Ac = np.zeros((ns, ns))
         Bc = np.zeros((ns, 4))
@@ -228,19 +233,21 @@ class PredictionModel:
         else:
             Bc[:n, :] = B
         Ac[self.yaw_index, :n] = C[3]
+        Ac[self.yaw_index, self.one_index] = offsets[3]
         self.C = np.zeros((4, ns))
         self.C[:, :n] = C
+        self.C[:, self.one_index] = offsets
         self.Ad, self.Bd, _, _, _ = scipy.signal.cont2discrete(
             (Ac, Bc, self.C, np.zeros((4, 4))), time_step, method="zoh")
         self.time_step = time_step
         self._A, self._B = A, B
 
     def initial_state(self, model_state, filtered_command, yaw) -> np.ndarray:
-        """Stack [model state, filter state (if any), yaw] into s."""
+        """Stack [model state, filter state (if any), 1, yaw] into s."""
         parts = [np.asarray(model_state, dtype=float).ravel()]
         if self.num_filter_states:
             parts.append(np.asarray(filtered_command, dtype=float).ravel())
-        parts.append([float(yaw)])
+        parts.append([1.0, float(yaw)])
         s = np.concatenate(parts)
         if s.size != self.num_states:
             raise ValueError(f"expected a state of size {self.num_states}; received {s.size}")

@@ -14,7 +14,7 @@ Every T seconds: predict with the input held over the last period, then
 correct with the new measurement,
 
     x_prior = Ad x_post + Bd u_previous,
-    x_post  = x_prior + M (y - Cd x_prior),   M = P Cd' (Cd P Cd' + V)^-1,
+    x_post  = x_prior + M (y - c - Cd x_prior),   M = P Cd' (Cd P Cd' + V)^-1,
 
 with P the steady-state prior covariance (scipy ``solve_discrete_are``), so
 the output is the filtered estimate x[n|n].
@@ -105,6 +105,7 @@ class SurrogateKalmanFilter(LeafSystem):
             raise ValueError(f"period must be > 0 s; received {config.period}")
         self._Ad, self._Bd, self._Cd, self._M, self._P = steady_state_kalman_gain(model, config)
         self._model = model
+        self._output_offsets = model.output_offsets
         self._num_states = n = model.num_states
         self._num_inputs = m = model.num_inputs
         self.period = config.period
@@ -146,7 +147,7 @@ class SurrogateKalmanFilter(LeafSystem):
         n = self._num_states
         x_post, u_previous = value[:n], value[n:]
         x_prior = self._Ad @ x_post + self._Bd @ u_previous
-        y = self._output_port_in.Eval(context)
+        y = self._output_port_in.Eval(context) - self._output_offsets
         x_post = x_prior + self._M @ (y - self._Cd @ x_prior)
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(
             np.concatenate([x_post, self._input_port.Eval(context)]))

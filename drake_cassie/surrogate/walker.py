@@ -9,7 +9,9 @@ The walker contract (see ARCHITECTURE.md): a Diagram with
         -> true_outputs   (measured_outputs without the sensor noise; surrogate only)
 
 Inside: the block-diagonal identified model (``IdentifiedMimoModel``
-converted to a Drake ``LinearSystem``), a :class:`PlanarKinematics` block
+converted to a Drake ``AffineSystem``: the transfer functions' ``LinearSystem``
+plus the constant output offset each channel's fit estimated, so the walker
+is the model the fit % scores), a :class:`PlanarKinematics` block
 that rotates the heading-frame velocity into W and integrates it,
 
     d/dt x   = vx cos(yaw) - vy sin(yaw),
@@ -135,24 +137,24 @@ class SurrogateWalker(Diagram):
                              f"received D diagonal {np.diag(D).tolist()}")
         self._model = model
         builder = DiagramBuilder()
-        self._linear_system = builder.AddNamedSystem(
-            "identified_model", model.to_linear_system(time_period=time_period))
+        self._identified_model = builder.AddNamedSystem(
+            "identified_model", model.to_affine_system(time_period=time_period))
         self._kinematics = builder.AddNamedSystem("planar_kinematics", PlanarKinematics())
-        builder.Connect(self._linear_system.get_output_port(),
+        builder.Connect(self._identified_model.get_output_port(),
                         self._kinematics.get_walker_outputs_input_port())
-        builder.ExportInput(self._linear_system.get_input_port(), "command")
+        builder.ExportInput(self._identified_model.get_input_port(), "command")
         if measurement_noise_std is None:
-            builder.ExportOutput(self._linear_system.get_output_port(), "measured_outputs")
+            builder.ExportOutput(self._identified_model.get_output_port(), "measured_outputs")
         else:
             if generator is None:
                 raise ValueError("measurement noise needs an explicit numpy Generator")
             noise = builder.AddNamedSystem(
                 "measurement_noise",
                 MeasurementNoise(measurement_noise_std, measurement_period, generator))
-            builder.Connect(self._linear_system.get_output_port(), noise.get_signal_input_port())
+            builder.Connect(self._identified_model.get_output_port(), noise.get_signal_input_port())
             builder.ExportOutput(noise.get_noisy_signal_output_port(), "measured_outputs")
         builder.ExportOutput(self._kinematics.get_pose_world_output_port(), "pose_world")
-        builder.ExportOutput(self._linear_system.get_output_port(), "true_outputs")
+        builder.ExportOutput(self._identified_model.get_output_port(), "true_outputs")
         builder.BuildInto(self)
         self.set_name("surrogate_walker")
 
@@ -168,15 +170,15 @@ class SurrogateWalker(Diagram):
         A, B, _, _ = self._model.to_state_space()
         command = np.asarray(command, dtype=float)
         state = -np.linalg.solve(A, B @ command)
-        if self._linear_system.time_period() > 0.0:
+        if self._identified_model.time_period() > 0.0:
             # A discrete ZOH model has the same equilibrium: (I - Ad)^-1 Bd u.
-            Ad, Bd = self._linear_system.A(), self._linear_system.B()
+            Ad, Bd = self._identified_model.A(), self._identified_model.B()
             state = np.linalg.solve(np.eye(Ad.shape[0]) - Ad, Bd @ command)
-        linear_context = self.GetMutableSubsystemContext(self._linear_system, context)
-        if self._linear_system.time_period() > 0.0:
-            linear_context.SetDiscreteState(state)
+        model_context = self.GetMutableSubsystemContext(self._identified_model, context)
+        if self._identified_model.time_period() > 0.0:
+            model_context.SetDiscreteState(state)
         else:
-            linear_context.SetContinuousState(state)
+            model_context.SetContinuousState(state)
         self._kinematics.SetPose(self.GetMutableSubsystemContext(self._kinematics, context),
                                  pose_world)
 

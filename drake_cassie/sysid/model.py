@@ -8,7 +8,9 @@ function
 together with the fit figures and the provenance of the data it came from.
 An :class:`IdentifiedMimoModel` stacks several of them block-diagonally (the
 paper's "linear model": one decoupled channel per commanded quantity), and
-converts at one boundary to a Drake ``LinearSystem``.
+converts at one boundary to a Drake ``LinearSystem`` (y = G(s) u) or
+``AffineSystem`` (y = G(s) u + c, with the constant c each channel's fit
+estimated, ``provenance["output_offset"]``: the model the fit % scores).
 
 Coefficient arrays follow ``scipy.signal``: highest power of s first.
 Time is in seconds, frequencies in rad/s unless a name says ``_hz``.
@@ -26,7 +28,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from pydrake.systems.primitives import LinearSystem
+from pydrake.systems.primitives import AffineSystem, LinearSystem
 
 from drake_cassie import paths
 from drake_cassie.records import complex_list, json_value
@@ -313,6 +315,24 @@ class IdentifiedMimoModel:
     def to_linear_system(self, time_period: float = 0.0) -> LinearSystem:
         """A Drake LinearSystem; continuous if time_period == 0, else ZOH at that period (s)."""
         return _make_linear_system(self.to_state_space(), time_period)
+
+    @property
+    def output_offsets(self) -> np.ndarray:
+        """(num_outputs,) constant c of y = G(s) u + c per channel (output units).
+
+        The fit estimates it with the transfer function
+        (``provenance["output_offset"]``; 0 for a channel that records none,
+        e.g. the paper's published models).
+        """
+        return np.array([float(c.provenance.get("output_offset") or 0.0) for c in self.channels])
+
+    def to_affine_system(self, time_period: float = 0.0) -> AffineSystem:
+        """A Drake AffineSystem y = C x + D u + output_offsets (continuous or ZOH, as
+        :meth:`to_linear_system`): the model as fitted and scored."""
+        linear = self.to_linear_system(time_period)
+        return AffineSystem(A=linear.A(), B=linear.B(), f0=np.zeros(self.num_states),
+                            C=linear.C(), D=linear.D(), y0=self.output_offsets,
+                            time_period=float(time_period))
 
     def to_dict(self) -> dict:
         """JSON-serialisable dictionary of the model (see :meth:`save_json`)."""

@@ -1,5 +1,6 @@
 """Command low-pass filter and the Kalman filter on the surrogate."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,6 +14,7 @@ from pydrake.systems.primitives import ConstantVectorSource, Linearize, LogVecto
 from drake_cassie.navigation.command_filter import (PAPER_COMMAND_CUTOFF_FREQUENCY_HZ,
                                                     AddCommandFilter, MakeCommandFilter,
                                                     low_pass_time_constant)
+from drake_cassie.navigation.mpc_dcbf import PredictionModel
 from drake_cassie.navigation.state_estimator import (KalmanFilterConfig,
                                                      MakeSurrogateKalmanFilter,
                                                      kalman_noise_covariances,
@@ -116,3 +118,50 @@ def test_kalman_filter_converges_on_noisy_surrogate_data():
         estimator.GetMyContextFromRoot(context))
     expected = steady_state_of(model, [0.6, 0.2, 0.9, 0.3])
     assert np.linalg.norm(estimate - expected) < 0.05 * np.linalg.norm(expected)
+
+
+def _with_output_offsets(model, offsets):
+    """``model`` with provenance["output_offset"] set per channel (y = G(s) u + c)."""
+    channels = [dataclasses.replace(c, provenance={**c.provenance, "output_offset": o})
+                for c, o in zip(model.channels, offsets)]
+    return dataclasses.replace(model, channels=channels)
+
+
+def test_output_offsets_reach_the_walker_the_filter_and_the_planner():
+    """With offsets c, the surrogate walks at G(0) u + c; the Kalman filter fed those
+    outputs stays at the steady state of u (no transient read into c); the planner's
+    prediction outputs G(0) u + c at rest and keeps c through a rollout (1e-9)."""
+    offsets = np.array([0.01, -0.02, 0.07, 0.005])
+    model = _with_output_offsets(load_paper_cnn_model(), offsets)
+    np.testing.assert_array_equal(model.output_offsets, offsets)
+    command = np.array([0.4, 0.1, 0.85, 0.2])
+    expected_outputs = np.diag(model.dc_gain) * command + offsets
+
+    builder = DiagramBuilder()
+    walker = AddSurrogateWalker(builder, model)
+    estimator = builder.AddSystem(MakeSurrogateKalmanFilter(model, KalmanFilterConfig()))
+    source = builder.AddSystem(ConstantVectorSource(command))
+    builder.Connect(source.get_output_port(), walker.GetInputPort("command"))
+    builder.Connect(source.get_output_port(), estimator.GetInputPort("observed_system_input"))
+    builder.Connect(walker.GetOutputPort("measured_outputs"),
+                    estimator.GetInputPort("observed_system_output"))
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    walker.SetInitialConditions(walker.GetMyMutableContextFromRoot(context), [0, 0, 0], command)
+    steady = steady_state_of(model, command)
+    estimator.SetEstimate(estimator.GetMyMutableContextFromRoot(context), steady, command)
+    simulator.AdvanceTo(2.0)
+    outputs = walker.GetOutputPort("measured_outputs").Eval(walker.GetMyContextFromRoot(context))
+    np.testing.assert_allclose(outputs, expected_outputs, atol=1e-9)
+    estimate = estimator.GetOutputPort("estimated_state").Eval(
+        estimator.GetMyContextFromRoot(context))
+    np.testing.assert_allclose(estimate, steady, atol=1e-9)
+
+    prediction = PredictionModel(model, 0.1, PAPER_COMMAND_CUTOFF_FREQUENCY_HZ)
+    s0 = prediction.steady_state(command)
+    np.testing.assert_allclose(prediction.C @ s0, expected_outputs, atol=1e-9)
+    states, positions = prediction.rollout(s0, [0.0, 0.0], np.tile(command, (20, 1)))
+    np.testing.assert_allclose(states @ prediction.C.T, np.tile(expected_outputs, (21, 1)),
+                               atol=1e-9)
+    # The yaw integrates the offset yaw rate too: 2 s at expected_outputs[3] rad/s.
+    assert states[-1, prediction.yaw_index] == pytest.approx(2.0 * expected_outputs[3], abs=1e-9)
