@@ -14,7 +14,8 @@ Which walker is a :data:`WalkerConfig`, a small union of dataclasses:
 * :class:`PolicyWalkerConfig`: Cassie under a learned ``WalkingPolicy``
   checkpoint;
 * :class:`SurrogateWalkerConfig`: an identified model (``.json``) as a
-  ``LinearSystem`` plus planar kinematics.
+  ``LinearSystem`` (with its fitted output offsets: an ``AffineSystem``)
+  plus planar kinematics.
 
 Spec strings (the CLI's ``--walker`` / ``--actor``) parse into it with
 :func:`parse_walker_spec`:

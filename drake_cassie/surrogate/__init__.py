@@ -1,1 +1,1 @@
-"""Identified models as walkers: SurrogateWalker (LinearSystem + planar kinematics)."""
+"""Identified models as walkers: SurrogateWalker (AffineSystem + planar kinematics)."""

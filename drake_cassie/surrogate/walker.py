@@ -1,4 +1,4 @@
-"""The identified surrogate as a walker: LinearSystem blocks plus planar kinematics.
+"""The identified surrogate as a walker: AffineSystem blocks plus planar kinematics.
 
 The walker contract (see ARCHITECTURE.md): a Diagram with
 
@@ -117,7 +117,7 @@ class SurrogateWalker(Diagram):
     Args:
         model: the identified 4-channel model, channel order
             [vx, vy, z, yaw_rate]; every channel strictly proper.
-        time_period: 0 for a continuous-time LinearSystem, else its ZOH period (s).
+        time_period: 0 for a continuous-time model, else its ZOH period (s).
         measurement_noise_std: per-output noise std (m/s, m/s, m, rad/s), or
             None for noise-free measured_outputs.
         measurement_period: noise resampling period (s).
