@@ -30,7 +30,9 @@ its run ("fell at t = ..." in the record) and the next run goes on.
 bounds to the planner model's identification range (where it is a fit).
 ``--margin measured`` replaces the fixed ``--safety-buffer`` in the DCBF by
 the per-step margin ``drake_cassie.experiments.navigation_margin`` measured
-(``diagrams/navigation/<walker>_margin.json``).
+(``diagrams/navigation/<walker>_margin.json``), and the fixed arch height
+margin (``MpcDcbfConfig.arch_height_margin``, 0.03 m) by the measured one
+(the walked pelvis height above the planner's prediction: the stride's sway).
 
 Each run is written under ``--results-dir`` as soon as it finishes
 (``<scenario>/<walker>/<solver>/seed<seed>_run<i>.json`` + ``.npz``); a rerun skips
@@ -65,7 +67,7 @@ from drake_cassie import paths, records, walkers
 from drake_cassie.figures import save_figure_png
 from drake_cassie.navigation.diagram import (NavigationConfig, NavigationConfigError,
                                              MakeNavigationDiagram)
-from drake_cassie.navigation.mpc_dcbf import VALID_SOLVERS, MpcConfigError
+from drake_cassie.navigation.mpc_dcbf import VALID_SOLVERS, MpcConfigError, MpcDcbfConfig
 from drake_cassie.navigation.scenario import (PAPER_ARCH_SCENARIO_FILE, ScenarioError,
                                               load_scenario)
 from drake_cassie.navigation.simulation import simulate_navigation
@@ -161,6 +163,9 @@ def closed_loop_record(summary: dict) -> dict:
         "min_clearance_m": rounded(summary["min_obstacle_clearance"], 3),
         "max_pelvis_height_under_arch_m": rounded(summary.get("max_height_under_arch"), 3),
         "arch_limit_m": summary.get("arch_limit"),
+        "arch_height_margin_m": (summary.get("arch_height_margin")
+                                 if summary.get("arch_height_margin") is not None
+                                 else MpcDcbfConfig().arch_height_margin),
         "mpc_ms_median": rounded(summary["mpc_ms_median"], 2),
         "mpc_ms_max": rounded(summary["mpc_ms_max"], 2),
         "fallbacks": summary["num_fallbacks"], "safe_stops": summary.get("num_safe_stops"),
@@ -237,6 +242,13 @@ class RunSetup:
         return load_margin(self.margin_file or default_margin_file(self.walker),
                            NavigationConfig().mpc.horizon_steps).tolist()
 
+    def arch_height_margin(self) -> float | None:
+        """The measured arch height margin (m) with --margin measured, if the file has one."""
+        if self.margin == "fixed":
+            return None
+        from drake_cassie.navigation.margin import load_height_margin
+        return load_height_margin(self.margin_file or default_margin_file(self.walker))
+
     @property
     def walker_spec(self) -> str:
         return walkers.walker_spec(self.walker)
@@ -247,6 +259,7 @@ class RunSetup:
                 "max_time": self.max_time, "safety_buffer": self.safety_buffer,
                 "cruise_speed": navigation_config(self).mpc.cruise_speed,
                 "margin": self.margin, "step_margins": self.step_margins(),
+                "arch_height_margin": self.arch_height_margin(),
                 "command_limits": self.command_limits}
 
 
@@ -311,6 +324,9 @@ def navigation_config(setup: RunSetup) -> NavigationConfig:
             config.mpc.cruise_speed = identified
     config.mpc.safety_buffer = setup.safety_buffer
     config.mpc.step_margins = setup.step_margins()
+    height_margin = setup.arch_height_margin()
+    if height_margin is not None:
+        config.mpc.arch_height_margin = height_margin
     config.global_planner.clearance = max(config.global_planner.clearance, setup.safety_buffer)
     box = walkers.walker_command_box(setup.walker)
     if setup.command_limits == "identified":
@@ -332,7 +348,8 @@ def navigation_config(setup: RunSetup) -> NavigationConfig:
 
 
 # Values of cache-key fields that runs recorded before the field existed had.
-CACHE_KEY_DEFAULTS = {"margin": "fixed", "step_margins": None, "command_limits": "box"}
+CACHE_KEY_DEFAULTS = {"margin": "fixed", "step_margins": None, "arch_height_margin": None,
+                      "command_limits": "box"}
 
 
 def draw_scenario(meshcat, scenario) -> None:

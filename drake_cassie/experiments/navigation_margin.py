@@ -14,7 +14,10 @@ percentile and max per step; writes the margin (the ``--percentile`` per
 step, non-decreasing; ``--shape one_step``: the one-step-ahead percentile
 at every step) with the statistics to ``--output`` (default
 ``diagrams/navigation/<walker>_margin.json``) and a picture beside it.
-``drake-cassie navigate --margin measured`` plans with that margin.
+With heights logged it also writes the arch height margin: the
+``--percentile`` of the walked pelvis height above the predicted one, at the
+worst horizon step. ``drake-cassie navigate --margin measured`` plans with
+both.
 """
 
 import argparse
@@ -27,7 +30,8 @@ from drake_cassie import paths, walkers
 from drake_cassie.experiments.navigate import DEFAULT_RESULTS_DIR, default_margin_file
 from drake_cassie.figures import save_figure_png
 from drake_cassie.navigation.command_filter import PAPER_COMMAND_CUTOFF_FREQUENCY_HZ
-from drake_cassie.navigation.margin import MARGIN_SHAPES, drift_statistics, save_margin
+from drake_cassie.navigation.margin import (MARGIN_SHAPES, drift_statistics,
+                                           measured_height_margin, save_margin)
 from drake_cassie.navigation.mpc_dcbf import MpcDcbfConfig, PredictionModel
 
 DEFAULT_WALKER = f"policy:{paths.POLICIES_DIR / 'mlp_walking'}"
@@ -110,6 +114,9 @@ def main(argv=None) -> int:
             print(f"| {summary['horizon_s'][k]:.1f} | {summary['mean_m'][k]:.3f} | "
                   f"{summary['p95_m'][k]:.3f} | {summary['p99_m'][k]:.3f} | "
                   f"{summary['max_m'][k]:.3f} | {margin[k]:.3f} |")
+    if statistics.height_excess is not None:
+        print(f"arch height margin (pelvis height above the prediction, p{args.percentile:g} "
+              f"at the worst step): {measured_height_margin(statistics.height_excess, args.percentile):.3f} m")
     plot_drift(statistics, margin, output.with_suffix(".png"))
     print(f"margin: {output}\npicture: {output.with_suffix('.png')}")
     return 0

@@ -9,12 +9,15 @@ t0 under the commands the planner actually sent, and compared with the
 walker's logged positions at t0 + k time_step, k = 1..N:
 
     drift_k = |p_predicted(t0 + k dt) - p_walker(t0 + k dt)|     (m)
+    excess_k = z_walker(t0 + k dt) - z_predicted(t0 + k dt)      (m, pelvis height)
 
 :func:`measured_margin` turns the drift set into a per-step obstacle margin
 (default: the 99th percentile at each step, made non-decreasing in k; or
 the one-step-ahead percentile at every step), used
 by the DCBF in place of the fixed ``safety_buffer``
-(``MpcDcbfConfig.step_margins``).
+(``MpcDcbfConfig.step_margins``); :func:`measured_height_margin` turns the
+height excess (the stride's sway above the predicted height, and the model's
+error) into the arch height margin (``MpcDcbfConfig.arch_height_margin``).
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ class DriftStatistics:
     time_step: float
     drifts: np.ndarray
     sources: list[str] = dataclasses.field(default_factory=list)
+    height_excess: np.ndarray | None = None  # (num_windows, N) m, walked minus predicted z
 
     @property
     def horizon_steps(self) -> int:
@@ -59,7 +63,48 @@ class DriftStatistics:
                 "p95_m": self.percentile(95).round(4).tolist(),
                 "p99_m": self.percentile(99).round(4).tolist(),
                 "max_m": self.drifts.max(axis=0).round(4).tolist(),
-                "sources": self.sources}
+                **self._height_summary(), "sources": self.sources}
+
+    def _height_summary(self) -> dict:
+        if self.height_excess is None:
+            return {}
+        excess = self.height_excess
+        return {"height_excess_mean_m": excess.mean(axis=0).round(4).tolist(),
+                "height_excess_p99_m": np.percentile(excess, 99, axis=0).round(4).tolist(),
+                "height_excess_max_m": excess.max(axis=0).round(4).tolist()}
+
+
+def _window_rollouts(prediction: PredictionModel, logs: dict, *, horizon_steps: int,
+                     stride_steps: int = 1):
+    """Per window: (predicted states (N+1, ns), predicted positions (N+1, 2), walked
+    positions (N, 2), walked heights (N,)) at steps k = 1..N (see :func:`window_drifts`)."""
+    time = np.asarray(logs["time"], dtype=float)
+    dt = prediction.time_step
+    required = ("pose_world", "estimated_state", "filtered_command", "command")
+    missing = [name for name in required if name not in logs]
+    if missing:
+        raise KeyError(f"logs lack {missing}; they have {sorted(logs)}")
+    if time.size < 2:
+        return
+    outputs = logs.get("true_outputs", logs.get("measured_outputs"))
+
+    def at(name, t):
+        index = int(np.clip(np.searchsorted(time, t + 1e-9, side="right") - 1, 0, time.size - 1))
+        return np.asarray(logs[name][index] if isinstance(name, str) else name[index], dtype=float)
+
+    starts = np.arange(0.0, time[-1] - horizon_steps * dt + 1e-9, stride_steps * dt)
+    for t0 in starts:
+        pose = at("pose_world", t0)
+        s0 = prediction.initial_state(at("estimated_state", t0), at("filtered_command", t0),
+                                      pose[2])
+        # The planner's command is held between updates; it takes effect at t0 + k dt.
+        inputs = np.array([at("command", t0 + k * dt + 1e-6) for k in range(horizon_steps)])
+        states, predicted = prediction.rollout(s0, pose[:2], inputs)
+        steps = [t0 + (k + 1) * dt for k in range(horizon_steps)]
+        walked = np.array([at("pose_world", t)[:2] for t in steps])
+        heights = (np.array([at(outputs, t)[2] for t in steps]) if outputs is not None
+                   else np.full(horizon_steps, np.nan))
+        yield states, predicted, walked, heights
 
 
 def window_drifts(prediction: PredictionModel, logs: dict, *, horizon_steps: int,
@@ -70,46 +115,42 @@ def window_drifts(prediction: PredictionModel, logs: dict, *, horizon_steps: int
     (model states), "filtered_command" and "command" per sample. Windows
     start at every ``stride_steps``-th planner update with N steps ahead.
     """
-    time = np.asarray(logs["time"], dtype=float)
-    dt = prediction.time_step
-    required = ("pose_world", "estimated_state", "filtered_command", "command")
-    missing = [name for name in required if name not in logs]
-    if missing:
-        raise KeyError(f"logs lack {missing}; they have {sorted(logs)}")
-    if time.size < 2:
-        return np.zeros((0, horizon_steps))
-
-    def at(name, t):
-        index = int(np.clip(np.searchsorted(time, t + 1e-9, side="right") - 1, 0, time.size - 1))
-        return np.asarray(logs[name][index], dtype=float)
-
-    drifts = []
-    starts = np.arange(0.0, time[-1] - horizon_steps * dt + 1e-9, stride_steps * dt)
-    for t0 in starts:
-        pose = at("pose_world", t0)
-        s0 = prediction.initial_state(at("estimated_state", t0), at("filtered_command", t0),
-                                      pose[2])
-        # The planner's command is held between updates; it takes effect at t0 + k dt.
-        inputs = np.array([at("command", t0 + k * dt + 1e-6) for k in range(horizon_steps)])
-        _, predicted = prediction.rollout(s0, pose[:2], inputs)
-        walked = np.array([at("pose_world", t0 + (k + 1) * dt)[:2] for k in range(horizon_steps)])
-        drifts.append(np.linalg.norm(predicted[1:] - walked, axis=1))
+    drifts = [np.linalg.norm(predicted[1:] - walked, axis=1) for _, predicted, walked, _ in
+              _window_rollouts(prediction, logs, horizon_steps=horizon_steps,
+                               stride_steps=stride_steps)]
     return np.array(drifts).reshape(-1, horizon_steps)
+
+
+def window_height_excess(prediction: PredictionModel, logs: dict, *, horizon_steps: int,
+                         stride_steps: int = 1) -> np.ndarray:
+    """(num_windows, N) walked minus predicted pelvis height (m), same windows as
+    :func:`window_drifts`; the walked height is the logged ``true_outputs`` (else
+    ``measured_outputs``) z."""
+    excess = [heights - states[1:] @ prediction.C[2] for states, _, _, heights in
+              _window_rollouts(prediction, logs, horizon_steps=horizon_steps,
+                               stride_steps=stride_steps)]
+    return np.array(excess).reshape(-1, horizon_steps)
 
 
 def drift_statistics(prediction: PredictionModel, log_files, *, horizon_steps: int,
                      stride_steps: int = 1) -> DriftStatistics:
     """Pool :func:`window_drifts` over the ``.npz`` logs of several runs."""
-    parts, sources = [], []
+    parts, heights, sources = [], [], []
     for log_file in log_files:
         with np.load(log_file) as data:
             logs = {name: data[name] for name in data.files}
-        parts.append(window_drifts(prediction, logs, horizon_steps=horizon_steps,
-                                   stride_steps=stride_steps))
+        windows = list(_window_rollouts(prediction, logs, horizon_steps=horizon_steps,
+                                        stride_steps=stride_steps))
+        parts.append(np.array([np.linalg.norm(predicted[1:] - walked, axis=1)
+                               for _, predicted, walked, _ in windows]).reshape(-1, horizon_steps))
+        heights.append(np.array([h - states[1:] @ prediction.C[2] for states, _, _, h in windows])
+                       .reshape(-1, horizon_steps))
         sources.append(str(log_file))
     if not parts or sum(p.shape[0] for p in parts) == 0:
         raise ValueError("no drift windows: the logs are missing or shorter than the horizon")
-    return DriftStatistics(prediction.time_step, np.concatenate(parts), sources)
+    excess = np.concatenate(heights)
+    return DriftStatistics(prediction.time_step, np.concatenate(parts), sources,
+                           None if np.any(np.isnan(excess)) else excess)
 
 
 MARGIN_SHAPES = ("growing", "one_step")
@@ -138,12 +179,26 @@ def measured_margin(drifts: np.ndarray, percentile: float = 99.0,
     raise ValueError(f"Unknown margin shape '{shape}'. Valid shapes are: {list(MARGIN_SHAPES)}")
 
 
+def measured_height_margin(height_excess: np.ndarray, percentile: float = 99.0) -> float:
+    """Arch height margin (m): the largest per-step ``percentile`` of the walked pelvis
+    height above the predicted one (num_windows, N), at least 0."""
+    excess = np.asarray(height_excess, dtype=float)
+    if excess.ndim != 2 or excess.shape[0] == 0:
+        raise ValueError(f"height_excess must be (num_windows >= 1, N); received {excess.shape}")
+    if not 0.0 < percentile <= 100.0:
+        raise ValueError(f"percentile must be in (0, 100]; received {percentile}")
+    return max(0.0, float(np.percentile(excess, percentile, axis=0).max()))
+
+
 def save_margin(filename: Path, statistics: DriftStatistics, percentile: float,
                 provenance: dict, shape: str = "growing") -> np.ndarray:
-    """Write the drift summary and the margin to ``filename`` (JSON); returns the margin."""
+    """Write the drift summary, the margin and (with heights logged) the arch height margin
+    to ``filename`` (JSON); returns the margin."""
     margin = measured_margin(statistics.drifts, percentile, shape)
     data = {"format": "drake_cassie.navigation_margin", "version": 1,
             "percentile": percentile, "shape": shape, "margin_m": margin.round(4).tolist(),
+            "height_margin_m": (None if statistics.height_excess is None else round(
+                measured_height_margin(statistics.height_excess, percentile), 4)),
             "drift": statistics.summary(), "provenance": provenance}
     filename = Path(filename)
     filename.parent.mkdir(parents=True, exist_ok=True)
@@ -166,3 +221,21 @@ def load_margin(filename: Path, horizon_steps: int) -> np.ndarray:
         raise ValueError(f"margin file '{filename}': expected {horizon_steps} finite margins "
                          f">= 0 m; received {margin.tolist()}")
     return margin
+
+
+def load_height_margin(filename: Path) -> float | None:
+    """The arch height margin (m) of a file written by :func:`save_margin` (None if the
+    file records none)."""
+    filename = Path(filename)
+    if not filename.is_file():
+        raise FileNotFoundError(f"margin file '{filename}' does not exist")
+    try:
+        value = json.loads(filename.read_text()).get("height_margin_m")
+    except (json.JSONDecodeError, AttributeError) as error:
+        raise ValueError(f"margin file '{filename}' does not parse: {error}") from error
+    if value is None:
+        return None
+    if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0.0):
+        raise ValueError(f"margin file '{filename}': height_margin_m must be a finite value "
+                         f">= 0 m; received {value!r}")
+    return float(value)

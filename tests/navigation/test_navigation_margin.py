@@ -5,8 +5,9 @@ import pytest
 
 from drake_cassie.navigation.global_planner import plan_global_path
 from drake_cassie.navigation.local_planner_system import path_reference
-from drake_cassie.navigation.margin import (load_margin, measured_margin, save_margin,
-                                            window_drifts, DriftStatistics)
+from drake_cassie.navigation.margin import (load_height_margin, load_margin,
+                                            measured_height_margin, measured_margin, save_margin,
+                                            window_drifts, window_height_excess, DriftStatistics)
 from drake_cassie.navigation.mpc_dcbf import (MpcConfigError, MpcDcbfConfig, MpcDcbfPlanner,
                                               PredictionModel)
 from drake_cassie.navigation.scenario import load_scenario
@@ -50,6 +51,18 @@ def test_a_walker_that_is_its_own_model_does_not_drift():
     drifts = window_drifts(prediction, logs, horizon_steps=N)
     assert drifts.shape == (41, N)
     np.testing.assert_allclose(drifts, 0.0, atol=1e-9)
+    # Its heights are the predicted ones; a walker 0.02 m higher at every other sample
+    # (a sway) has that excess at its worst percentile.
+    heights = np.repeat(states @ prediction.C.T, repeat, 0)[:601]
+    logs["measured_outputs"] = heights
+    excess = window_height_excess(prediction, logs, horizon_steps=N)
+    assert excess.shape == (41, N)
+    np.testing.assert_allclose(excess, 0.0, atol=1e-9)
+    swaying = heights.copy()
+    swaying[::2, 2] += 0.02
+    logs["measured_outputs"] = swaying
+    margin = measured_height_margin(window_height_excess(prediction, logs, horizon_steps=N))
+    assert margin == pytest.approx(0.02, abs=1e-9)
 
 
 def test_margin_file_round_trip_and_errors(tmp_path):
@@ -61,6 +74,14 @@ def test_margin_file_round_trip_and_errors(tmp_path):
         load_margin(tmp_path / "m.json", 10)
     with pytest.raises(FileNotFoundError, match="does not exist"):
         load_margin(tmp_path / "missing.json", N)
+    assert load_height_margin(tmp_path / "m.json") is None  # no heights in these statistics
+    statistics.height_excess = np.full((5, N), -0.01)
+    statistics.height_excess[0, 3] = 0.04
+    save_margin(tmp_path / "h.json", statistics, 100.0, {})
+    assert load_height_margin(tmp_path / "h.json") == pytest.approx(0.04)
+    statistics.height_excess[:] = -0.01  # always below the prediction: no margin needed
+    save_margin(tmp_path / "h.json", statistics, 99.0, {})
+    assert load_height_margin(tmp_path / "h.json") == 0.0
 
 
 def test_plans_keep_the_growing_per_step_margin():
