@@ -44,7 +44,13 @@ Two formulations share the layout, bounds, costs and the arch rows:
 
 Arch rows (both): for each step whose reference position is within
 ``robot_radius + arch_approach_distance`` of a footprint the height is
-limited; otherwise the plan's position must stay on the far side of the
+limited -- the height the walker settles at under the filtered command,
+``G_z(0) u_filtered_z + c_z`` (``PredictionModel.settled_height_row``), not the
+predicted instantaneous height: that one carries the stride's sway through
+the Kalman estimate, and a plan bound to it chases the sway at the step
+frequency (measured on Cassie + ``mlp_walking``: the pelvis rose to 0.87 m
+under a 0.86 m arch, against at most 0.85 m so); the arch height margin
+covers the sway and the transient. Otherwise the plan's position must stay on the far side of the
 footprint's supporting line through the point nearest the reference, at a
 distance >= robot_radius (so the robot cannot slip under the arch at a
 height that was not constrained).
@@ -241,6 +247,13 @@ class PredictionModel:
             (Ac, Bc, self.C, np.zeros((4, 4))), time_step, method="zoh")
         self.time_step = time_step
         self._A, self._B = A, B
+        # settled_height_row @ s: the height (m) the walker settles at under the filtered
+        # command, G_z(0) u_filtered_z + c_z (the predicted height without a filter).
+        self.settled_height_row = self.C[2].copy()
+        if self.num_filter_states:
+            self.settled_height_row[:] = 0.0
+            self.settled_height_row[self.filter_slice.start + 2] = float(model.dc_gain[2, 2])
+            self.settled_height_row[self.one_index] = offsets[2]
 
     def initial_state(self, model_state, filtered_command, yaw) -> np.ndarray:
         """Stack [model state, filter state (if any), 1, yaw] into s."""
@@ -820,18 +833,19 @@ class MpcDcbfPlanner:
     def _arch_rows(self, s0, ref_inputs, ref_positions, rows, cols, vals, lo, hi, row):
         """Per step and arch: a height limit near the footprint, else a separating line.
 
-        The height limit is only imposed at steps the walker can reach it by
-        (rollout with the lowest height command); earlier steps near the
-        footprint get the separating line instead.
+        The height limit (on the settled height, see the module docstring) is
+        only imposed at steps the walker can reach it by (rollout with the
+        lowest height command); earlier steps near the footprint get the
+        separating line instead.
         """
         cfg, pred, N = self.config, self.prediction, self.config.horizon_steps
         if self.scenario.arches:
             lowest_inputs = ref_inputs.copy()
             lowest_inputs[:, 2] = cfg.input_lower[2]
             lowest_states, _ = pred.rollout(s0, ref_positions[0], lowest_inputs)
-            lowest_heights = lowest_states @ pred.C[2]
+            lowest_heights = lowest_states @ pred.settled_height_row
         radius = self.scenario.robot_radius
-        cz = pred.C[2]
+        cz = pred.settled_height_row
         cz_nz = np.nonzero(cz)[0]
         for arch in self.scenario.arches:
             height_limit = arch.max_walking_height - cfg.arch_height_margin

@@ -86,7 +86,9 @@ def test_convex_plan_kinematics_match_the_exact_rollout_of_its_commands():
 
 
 def test_arch_height_limit_holds_in_plans_under_the_arch():
-    """Plan steps whose robot disc overlaps the arch footprint keep z below its limit."""
+    """Plan steps whose robot disc overlaps the arch footprint keep the settled height below
+    the planned limit and the predicted height below the arch's own limit (the margin covers
+    the transient)."""
     scenario = load_scenario()
     config = MpcDcbfConfig()
     planner = MpcDcbfPlanner(MODEL, scenario, config)
@@ -99,8 +101,9 @@ def test_arch_height_limit_holds_in_plans_under_the_arch():
         plan = solution.plan
         under = arch.overlaps(plan.positions[1:], scenario.robot_radius)
         under_steps += under.sum()
-        heights = plan.outputs[1:, 2][under]
-        assert np.all(heights <= arch.max_walking_height - config.arch_height_margin + 1e-6)
+        settled = (plan.states[1:] @ planner.prediction.settled_height_row)[under]
+        assert np.all(settled <= arch.max_walking_height - config.arch_height_margin + 1e-6)
+        assert np.all(plan.outputs[1:, 2][under] <= arch.max_walking_height)
     assert under_steps > 20
 
 
