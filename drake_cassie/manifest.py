@@ -40,6 +40,8 @@ MADE_BY = (
     ("policies/stages/*", "a DAgger iteration or refit checkpoint of drake-cassie train "
                           "models/recipes/mlp_walking.yaml (a training stage for cross-policy "
                           "identification)"),
+    ("policies/mlp_walking_ppo*", "drake-cassie finetune models/recipes/mlp_walking_ppo.yaml "
+                                  "(its final actor, float16; the sidecar holds the run)"),
     ("policies/mlp_walking*", "drake-cassie train models/recipes/mlp_walking.yaml; its "
                               "_training.json holds the run"),
     ("policies/cnn_walking*", "CNN refit + DAgger from the walking expert; its _training.json "

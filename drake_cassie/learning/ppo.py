@@ -18,6 +18,7 @@ The run lives in ``run_dir``::
     stages/ppo_<samples> WalkingPolicy checkpoints at the stage sample counts
                          (also kept, float16, in ``stage_destination``)
     final                the WalkingPolicy checkpoint of the last update
+                         (also written, float16, to ``ship_destination``)
     progress.png         return, its components and the share of episodes that
                          fell against samples
 
@@ -48,7 +49,7 @@ import torch  # after pydrake (Drake issue 12073)
 # Recipe fields a resumed run may change without asking: how far it goes and where its
 # records go, not what it learns.
 RESUMABLE_CHANGES = ("total_samples", "checkpoint_samples", "stage_samples",
-                     "stage_destination", "stage_name", "threads")
+                     "stage_destination", "stage_name", "ship_destination", "threads")
 
 
 class PpoFault(RuntimeError):
@@ -91,6 +92,9 @@ class PpoConfig:
         (relative to the repository; float16 weights, named
         ``<stage_name>_<samples, 7 digits>``); empty: only in ``run_dir``.
       stage_name: the stem of those checkpoints.
+      ship_destination: where the final actor is also written (relative to the
+        repository, float16) whenever a training call ends; empty: only
+        ``run_dir/final``.
       threads: torch threads of the learner.
     """
 
@@ -115,6 +119,7 @@ class PpoConfig:
         default_factory=lambda: [300_000, 1_000_000, 3_000_000, 10_000_000])
     stage_destination: str = ""
     stage_name: str = "mlp_walking_ppo"
+    ship_destination: str = ""
     threads: int = 1
 
     def validate(self) -> None:
@@ -370,7 +375,11 @@ class PpoRun:
                 self._save_state()
         self._save_state()
         self.keep_stages()
-        self.export(self.run_dir / "final")
+        final = self.export(self.run_dir / "final")
+        if config.ship_destination:
+            from drake_cassie.policy.checkpoint import load_policy, save_policy
+            save_policy(load_policy(final), REPOSITORY_ROOT / config.ship_destination,
+                        weights_dtype="float16")
         plot_progress(self.progress, self.run_dir / "progress.png")
         return self.progress
 

@@ -4,7 +4,8 @@
 #     drake-cassie finetune models/recipes/mlp_walking_ppo.yaml [--max-wall-s S]
 # The run resumes from runs/mlp_walking_ppo/state.pt when rerun; stage
 # checkpoints go to runs/mlp_walking_ppo/stages/ppo_<samples> and, float16, to
-# models/policies/stages/mlp_walking_ppo_<samples> for the campaign.
+# models/policies/stages/mlp_walking_ppo_<samples> for the campaign; the final
+# actor of each call ships, float16, as models/policies/mlp_walking_ppo.
 run_dir: runs/mlp_walking_ppo
 seed: 31
 total_samples: 10000000
@@ -23,6 +24,7 @@ checkpoint_samples: 20000
 stage_samples: [300000, 1000000, 3000000, 10000000]
 stage_destination: models/policies/stages
 stage_name: mlp_walking_ppo
+ship_destination: models/policies/mlp_walking_ppo
 env:
   policy: models/policies/mlp_walking
   time_step: 0.002           # s, training plant (evaluated on Cassie's 0.5 ms plant)

@@ -52,7 +52,8 @@ def test_the_actor_starts_as_the_checkpoint_and_warm_up_leaves_it(tmp_path):
 
 def test_a_run_resumes_and_exports_stage_checkpoints(tmp_path):
     config = small_config(tmp_path / "run", total_samples=96,
-                          stage_destination=str(tmp_path / "stages"), stage_name="ppo_test")
+                          stage_destination=str(tmp_path / "stages"), stage_name="ppo_test",
+                          ship_destination=str(tmp_path / "shipped" / "ppo_test"))
     config.env.leg_contact = True  # the actor then walks on the leg-contact plant
     run = PpoRun(config)
     try:
@@ -84,6 +85,10 @@ def test_a_run_resumes_and_exports_stage_checkpoints(tmp_path):
     rounded = final.network.mlp[0].weight.detach().to(torch.float16).float()
     assert torch.equal(stage.network.mlp[0].weight.detach(), rounded)
     assert stage.spec.plant_leg_contact is True
+    # The final actor is shipped, float16, where the recipe says.
+    shipped = load_policy(tmp_path / "shipped" / "ppo_test")
+    assert shipped.spec.training["samples"] == 128
+    assert torch.equal(shipped.network.mlp[0].weight.detach(), rounded)
 
 
 def test_a_resumed_run_refuses_a_changed_recipe_unless_asked(tmp_path):
