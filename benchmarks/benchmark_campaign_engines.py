@@ -2,7 +2,7 @@
 the local process pool with 2 workers.
 
     python benchmarks/benchmark_campaign_engines.py [--actor policy:models/policies/mlp_walking]
-        [--tasks 4] [--duration 20]
+        [--tasks 8] [--duration 20]
 
 The tasks are the campaign's validation step records (one per seed, vx channel,
 project nominal) of ``--duration`` simulated s each, on Cassie's standard 0.5 ms
@@ -11,7 +11,9 @@ spends its time on. Each engine writes the records to its own temporary folder;
 Ray starts locally with as many CPUs as workers before each of its timings
 (its start-up is printed apart). Printed: wall time per engine, Ray's speedup from 1 to 2 workers
 (target >= 1.8x) and Ray's overhead against the local pool at 2 workers
-(target <= 10 %). Run it on idle cores.
+(target <= 10 %). Run it on idle cores. Eight tasks by default: with four,
+each worker's first task (importing pydrake and torch, building the plant)
+weighs on every figure.
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--actor", default=f"policy:{POLICIES_DIR / 'mlp_walking'}")
-    parser.add_argument("--tasks", type=int, default=4, help="simulations per timing")
+    parser.add_argument("--tasks", type=int, default=8, help="simulations per timing")
     parser.add_argument("--duration", type=float, default=20.0,
                         help="simulated s of excitation per simulation")
     args = parser.parse_args(argv)
