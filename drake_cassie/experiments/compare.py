@@ -157,6 +157,11 @@ def forbidden_seeds(model_file: Path, actor: str) -> set[int]:
 
 # ----- runs ---------------------------------------------------------------------
 
+RECORD_VERSION = 2
+"""Side-by-side records of an older version are simulated again (2: the surrogate's
+outputs include the model's output offsets)."""
+
+
 @dataclasses.dataclass
 class SideBySideRun:
     """One channel's run of the side-by-side diagram, logged every LOG_PERIOD s.
@@ -191,7 +196,8 @@ class SideBySideRun:
         sidecar = records.run_sidecar(
             actor=self.actor, actor_sha256=walkers.walker_sha256(self.actor), seed=self.seed,
             config={"experiment": "validation beside the surrogate", "model": self.model,
-                    "channel": self.channel, "duration": self.duration},
+                    "channel": self.channel, "duration": self.duration,
+                    "record_version": RECORD_VERSION},
             wall_time=self.wall_time,
             outcome=("completed" if self.fell_at is None
                      else f"fell at t = {self.fell_at:.2f} s: {self.fall_reason}"),
@@ -247,7 +253,8 @@ def run_side_by_side(actor: str, model_file: str, channel: int, duration: float,
 def _run_channel(job) -> str:
     actor, model_file, channel, duration, seed, stem = job
     stem = Path(stem)
-    if not records.run_finished(stem):
+    if not (records.run_finished(stem) and
+            records.read_run_sidecar(stem)["config"].get("record_version") == RECORD_VERSION):
         run_side_by_side(actor, model_file, channel, duration, seed).save(stem)
     return str(stem)
 
