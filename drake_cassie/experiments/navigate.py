@@ -87,6 +87,9 @@ START_POSITION_HALF_RANGE = (0.3, 0.5)  # m, uniform around the scenario start (
 START_YAW_HALF_RANGE = 0.3              # rad
 START_SPEED_RANGE = (0.0, 0.3)          # m/s, steady forward walking at t = 0
 TARGET_MEDIAN_MS, TARGET_MAX_MS = 10.0, 50.0
+PLANNER_VERSION = 2
+"""Runs recorded by an older planner are simulated again (2: the model's output offsets
+and the arch limit on the settled height)."""
 LOGGED_FOR_PLOT = ("time", "pose_world", "true_outputs", "measured_outputs", "command",
                    "filtered_command", "estimated_state")
 
@@ -260,7 +263,7 @@ class RunSetup:
                 "cruise_speed": navigation_config(self).mpc.cruise_speed,
                 "margin": self.margin, "step_margins": self.step_margins(),
                 "arch_height_margin": self.arch_height_margin(),
-                "command_limits": self.command_limits}
+                "command_limits": self.command_limits, "planner_version": PLANNER_VERSION}
 
 
 def _spec_for_record(config: walkers.WalkerConfig) -> str:
