@@ -19,6 +19,7 @@ Verbs:
   identified-summary  diagrams/identification/summary.md from models/identified/*.json
   walking-report   diagrams/walking/report.md from the walking evaluations' record
   campaign-report  diagrams/campaign/report.md from campaign analysis files
+  benchmark        one of the checkout's benchmarks/benchmark_<name>.py (speed, accuracy)
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ VERBS = {
     "identified-summary": "drake_cassie.experiments.identified_summary",
     "walking-report": "drake_cassie.experiments.walking_report",
     "campaign-report": "drake_cassie.experiments.campaign_report",
+    "benchmark": "drake_cassie.experiments.benchmark",
 }
 
 
