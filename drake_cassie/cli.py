@@ -15,6 +15,12 @@ Verbs:
   export-diagrams  write diagrams/*.dot and *.svg
   crosscheck       the same actor in MuJoCo (Agility's Cassie MJCF) and in Drake, side by side
   replay           a Meshcat HTML replay of Cassie walking under an actor
+  footstep-accuracy  the expert's footstep travel and landing miss at fixed commands
+  refit            refit a policy on a DAgger run's aggregated dataset
+  ship             a DAgger or refit checkpoint to models/policies/ with its training record
+  collect          seed a dataset with rollouts of given drivers, the expert in shadow
+  pool             pool the datasets of several runs into one, each rollout once
+  relabel          relabel a run's aggregated dataset with the expert as it is now
   manifest         rewrite or --check models/MANIFEST.json (sha256 of every shipped file)
   identified-summary  diagrams/identification/summary.md from models/identified/*.json
   walking-report   diagrams/walking/report.md from the walking evaluations' record
@@ -44,6 +50,12 @@ VERBS = {
     "export-diagrams": "drake_cassie.experiments.export_diagrams",
     "crosscheck": "drake_cassie.experiments.crosscheck",
     "replay": "drake_cassie.experiments.replay",
+    "footstep-accuracy": "drake_cassie.experiments.footstep_accuracy",
+    "refit": "drake_cassie.learning.refit",
+    "ship": "drake_cassie.learning.ship",
+    "collect": "drake_cassie.learning.collect",
+    "pool": "drake_cassie.learning.pool",
+    "relabel": "drake_cassie.learning.relabel",
     "manifest": "drake_cassie.manifest",
     "identified-summary": "drake_cassie.experiments.identified_summary",
     "walking-report": "drake_cassie.experiments.walking_report",

@@ -145,6 +145,19 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--results", type=Path, default=Path("results/footstep_accuracy"))
     args = parser.parse_args(argv)
+    (vx_low, vx_high), _, (z_low, z_high), _ = names.WALKING_COMMAND_BOX
+    if not z_low <= args.height <= z_high:
+        parser.error(f"--height must lie in the walking box [{z_low}, {z_high}] m; "
+                     f"received {args.height}")
+    outside = [vx for vx in args.vx if not vx_low <= vx <= vx_high]
+    if outside:
+        parser.error(f"--vx must lie in the walking box [{vx_low}, {vx_high}] m/s; "
+                     f"received {outside}")
+    if not 0.0 <= args.settle < args.duration:
+        parser.error(f"--settle must be >= 0 s and below --duration; received --settle "
+                     f"{args.settle}, --duration {args.duration}")
+    if args.workers < 1:
+        parser.error(f"--workers must be >= 1; received {args.workers}")
     directory = args.results / results_name(args.actor)
     jobs = [(args.actor, [vx, 0.0, args.height, 0.0], args.duration, args.settle,
              str(directory / f"vx_{vx:+.2f}_z_{args.height:.2f}.json")) for vx in args.vx]

@@ -192,8 +192,13 @@ def main(argv=None):
                         help="s, plant step the shipped policy runs with (default: the one "
                              "it was trained on)")
     args = parser.parse_args(argv)
-    path = ship(args.run_dir, args.name, args.iteration, refit=args.refit,
-                plant_time_step=args.plant_time_step)
+    if not (args.run_dir / "progress.json").is_file():
+        parser.error(f"--run-dir {args.run_dir} is not a training run (it has no progress.json)")
+    try:
+        path = ship(args.run_dir, args.name, args.iteration, refit=args.refit,
+                    plant_time_step=args.plant_time_step)
+    except (FileNotFoundError, ValueError) as error:
+        parser.error(str(error).splitlines()[0])
     print(f"wrote {path}")
 
 

@@ -23,6 +23,16 @@ from drake_cassie import cli
     (["campaign", "--engine", "spark", "--actor", "expert"], "Unknown engine 'spark'"),
     (["campaign", "--actor", "expert", "--nominal", "moon"], "--nominal 'moon'"),
     (["finetune", "no_such_recipe.yaml"], "does not exist"),
+    (["footstep-accuracy", "--height", "5"], "--height must lie in the walking box"),
+    (["footstep-accuracy", "--settle", "20"], "--settle must be >= 0 s and below --duration"),
+    (["refit", "--run-dir", "no/such/run"], "no/such/run"),
+    (["ship", "--run-dir", "no/such/run", "--name", "x"], "--run-dir no/such/run is not"),
+    (["benchmark", "no_such_benchmark"], "unknown benchmark 'no_such_benchmark'"),
+    (["collect", "--run-dir", "no/such/run", "--drivers", "no/such/ckpt", "--chunks", "1",
+      "--expert", "walking"], "collect needs 'expert' among the drivers"),
+    (["pool", "--run-dir", "no/such/pool", "--sources", "no/such/run"],
+     "source run no/such/run has no config.json"),
+    (["relabel", "--run-dir", "no/such/run", "--out-dir", "no/such/out"], "no/such/run"),
 ], ids=lambda value: "_".join(value) if isinstance(value, list) else None)
 def test_bad_arguments_get_one_line(argv, message, capsys):
     """The verb exits non-zero and its error line names the value."""
