@@ -24,7 +24,7 @@ The run lives in ``run_dir``::
 
 Rerunning the recipe resumes from ``state.pt``: the optimiser, policy and
 torch RNG are restored (a recipe changed in anything but its sample counts,
-stage destination and threads is refused unless ``allow_config_change``),
+stage and ship destinations and threads is refused unless ``allow_config_change``),
 and the environments are re-seeded from the recipe's seed and the sample
 count, so a resumed run is reproducible (it is not bit-identical to an
 uninterrupted one: the environments' episodes restart at the resume point).
@@ -259,8 +259,9 @@ class PpoRun:
                             "torch_rng": torch.get_rng_state()})
         write_json_atomic(self.run_dir / "progress.json", self.progress)
 
-    def export(self, path) -> Path:
-        """The current actor as a WalkingPolicy checkpoint at ``path`` (its sidecar says how)."""
+    def export(self, path, weights_dtype: str = "float32") -> Path:
+        """The current actor as a WalkingPolicy checkpoint at ``path`` (its sidecar says how;
+        ``weights_dtype`` as :func:`save_policy`'s)."""
         import copy
         from drake_cassie.policy.checkpoint import PolicyModel, save_policy
         network = copy.deepcopy(self.base.network)
@@ -277,7 +278,7 @@ class PpoRun:
         spec = dataclasses.replace(self.base.spec, training=training,
                                    plant_time_step=self.base.spec.plant_time_step,
                                    plant_leg_contact=self.config.env.leg_contact)
-        return save_policy(PolicyModel(spec, network), path)
+        return save_policy(PolicyModel(spec, network), path, weights_dtype=weights_dtype)
 
     def keep_stages(self) -> list[Path]:
         """Every stage checkpoint of the run, kept in ``stage_destination`` (float16) unless
@@ -375,11 +376,9 @@ class PpoRun:
                 self._save_state()
         self._save_state()
         self.keep_stages()
-        final = self.export(self.run_dir / "final")
+        self.export(self.run_dir / "final")
         if config.ship_destination:
-            from drake_cassie.policy.checkpoint import load_policy, save_policy
-            save_policy(load_policy(final), REPOSITORY_ROOT / config.ship_destination,
-                        weights_dtype="float16")
+            self.export(REPOSITORY_ROOT / config.ship_destination, weights_dtype="float16")
         plot_progress(self.progress, self.run_dir / "progress.png")
         return self.progress
 

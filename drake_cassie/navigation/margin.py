@@ -74,24 +74,26 @@ class DriftStatistics:
                 "height_excess_max_m": excess.max(axis=0).round(4).tolist()}
 
 
-def _window_rollouts(prediction: PredictionModel, logs: dict, *, horizon_steps: int,
-                     stride_steps: int = 1):
-    """Per window: (predicted states (N+1, ns), predicted positions (N+1, 2), walked
-    positions (N, 2), walked heights (N,)) at steps k = 1..N (see :func:`window_drifts`)."""
+def _window_errors(prediction: PredictionModel, logs: dict, *, horizon_steps: int,
+                   stride_steps: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """(drift, height excess), each (num_windows, N), of one run's logs (see
+    :func:`window_drifts`); the excess is NaN where the logs hold no outputs."""
     time = np.asarray(logs["time"], dtype=float)
     dt = prediction.time_step
     required = ("pose_world", "estimated_state", "filtered_command", "command")
     missing = [name for name in required if name not in logs]
     if missing:
         raise KeyError(f"logs lack {missing}; they have {sorted(logs)}")
+    empty = np.zeros((0, horizon_steps))
     if time.size < 2:
-        return
-    outputs = logs.get("true_outputs", logs.get("measured_outputs"))
+        return empty, empty
+    outputs = next((name for name in ("true_outputs", "measured_outputs") if name in logs), None)
 
     def at(name, t):
         index = int(np.clip(np.searchsorted(time, t + 1e-9, side="right") - 1, 0, time.size - 1))
-        return np.asarray(logs[name][index] if isinstance(name, str) else name[index], dtype=float)
+        return np.asarray(logs[name][index], dtype=float)
 
+    drifts, excess = [], []
     starts = np.arange(0.0, time[-1] - horizon_steps * dt + 1e-9, stride_steps * dt)
     for t0 in starts:
         pose = at("pose_world", t0)
@@ -104,7 +106,10 @@ def _window_rollouts(prediction: PredictionModel, logs: dict, *, horizon_steps: 
         walked = np.array([at("pose_world", t)[:2] for t in steps])
         heights = (np.array([at(outputs, t)[2] for t in steps]) if outputs is not None
                    else np.full(horizon_steps, np.nan))
-        yield states, predicted, walked, heights
+        drifts.append(np.linalg.norm(predicted[1:] - walked, axis=1))
+        excess.append(heights - states[1:] @ prediction.C[2])
+    return (np.array(drifts).reshape(-1, horizon_steps),
+            np.array(excess).reshape(-1, horizon_steps))
 
 
 def window_drifts(prediction: PredictionModel, logs: dict, *, horizon_steps: int,
@@ -115,10 +120,8 @@ def window_drifts(prediction: PredictionModel, logs: dict, *, horizon_steps: int
     (model states), "filtered_command" and "command" per sample. Windows
     start at every ``stride_steps``-th planner update with N steps ahead.
     """
-    drifts = [np.linalg.norm(predicted[1:] - walked, axis=1) for _, predicted, walked, _ in
-              _window_rollouts(prediction, logs, horizon_steps=horizon_steps,
-                               stride_steps=stride_steps)]
-    return np.array(drifts).reshape(-1, horizon_steps)
+    return _window_errors(prediction, logs, horizon_steps=horizon_steps,
+                          stride_steps=stride_steps)[0]
 
 
 def window_height_excess(prediction: PredictionModel, logs: dict, *, horizon_steps: int,
@@ -126,25 +129,21 @@ def window_height_excess(prediction: PredictionModel, logs: dict, *, horizon_ste
     """(num_windows, N) walked minus predicted pelvis height (m), same windows as
     :func:`window_drifts`; the walked height is the logged ``true_outputs`` (else
     ``measured_outputs``) z."""
-    excess = [heights - states[1:] @ prediction.C[2] for states, _, _, heights in
-              _window_rollouts(prediction, logs, horizon_steps=horizon_steps,
-                               stride_steps=stride_steps)]
-    return np.array(excess).reshape(-1, horizon_steps)
+    return _window_errors(prediction, logs, horizon_steps=horizon_steps,
+                          stride_steps=stride_steps)[1]
 
 
 def drift_statistics(prediction: PredictionModel, log_files, *, horizon_steps: int,
                      stride_steps: int = 1) -> DriftStatistics:
-    """Pool :func:`window_drifts` over the ``.npz`` logs of several runs."""
+    """Pool :func:`window_drifts` (and the height excess) over the ``.npz`` logs of runs."""
     parts, heights, sources = [], [], []
     for log_file in log_files:
         with np.load(log_file) as data:
             logs = {name: data[name] for name in data.files}
-        windows = list(_window_rollouts(prediction, logs, horizon_steps=horizon_steps,
-                                        stride_steps=stride_steps))
-        parts.append(np.array([np.linalg.norm(predicted[1:] - walked, axis=1)
-                               for _, predicted, walked, _ in windows]).reshape(-1, horizon_steps))
-        heights.append(np.array([h - states[1:] @ prediction.C[2] for states, _, _, h in windows])
-                       .reshape(-1, horizon_steps))
+        drifts, excess = _window_errors(prediction, logs, horizon_steps=horizon_steps,
+                                        stride_steps=stride_steps)
+        parts.append(drifts)
+        heights.append(excess)
         sources.append(str(log_file))
     if not parts or sum(p.shape[0] for p in parts) == 0:
         raise ValueError("no drift windows: the logs are missing or shorter than the horizon")

@@ -50,9 +50,9 @@ predicted instantaneous height: that one carries the stride's sway through
 the Kalman estimate, and a plan bound to it chases the sway at the step
 frequency (measured on Cassie + ``mlp_walking``: the pelvis rose to 0.87 m
 under a 0.86 m arch, against at most 0.85 m so); the arch height margin
-covers the sway and the transient. Otherwise the plan's position must stay on the far side of the
-footprint's supporting line through the point nearest the reference, at a
-distance >= robot_radius (so the robot cannot slip under the arch at a
+covers the sway and the transient. Otherwise the plan's position must stay
+on the far side of the footprint's supporting line through the point
+nearest the reference, at a distance >= robot_radius (so the robot cannot slip under the arch at a
 height that was not constrained).
 """
 
