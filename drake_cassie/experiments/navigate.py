@@ -87,9 +87,10 @@ START_POSITION_HALF_RANGE = (0.3, 0.5)  # m, uniform around the scenario start (
 START_YAW_HALF_RANGE = 0.3              # rad
 START_SPEED_RANGE = (0.0, 0.3)          # m/s, steady forward walking at t = 0
 TARGET_MEDIAN_MS, TARGET_MAX_MS = 10.0, 50.0
-PLANNER_VERSION = 2
+PLANNER_VERSION = 3
 """Runs recorded by an older planner are simulated again (2: the model's output offsets
-and the arch limit on the settled height)."""
+and the arch limit on the settled height; 3: the offsets as constants of the QP, not a
+state, and its rows assembled vectorised: the same plans, a cheaper call)."""
 LOGGED_FOR_PLOT = ("time", "pose_world", "true_outputs", "measured_outputs", "command",
                    "filtered_command", "estimated_state")
 

@@ -107,7 +107,7 @@ def _window_errors(prediction: PredictionModel, logs: dict, *, horizon_steps: in
         heights = (np.array([at(outputs, t)[2] for t in steps]) if outputs is not None
                    else np.full(horizon_steps, np.nan))
         drifts.append(np.linalg.norm(predicted[1:] - walked, axis=1))
-        excess.append(heights - states[1:] @ prediction.C[2])
+        excess.append(heights - prediction.outputs(states[1:])[:, 2])
     return (np.array(drifts).reshape(-1, horizon_steps),
             np.array(excess).reshape(-1, horizon_steps))
 

@@ -14,7 +14,7 @@ on the identified linear surrogate. Decision variables over k = 0..N:
 Constraints:
 
     s_0 = s_init, p_0 = p_init
-    s_{k+1} = Ad s_k + Bd u_k                     (ZOH, exact for the linear part)
+    s_{k+1} = Ad s_k + Bd u_k + ed                (ZOH, exact for the linear part)
     p_{k+1} = p_k + dt R(yaw_mid) v_mid           (midpoint rule; v = [vx, vy] outputs)
     d_i(p_{k+1}) >= omega_{k,i} alpha d_i(p_k)    (DCBF, 0 <= alpha <= 1)
     d_i(p) = |p - o_i|^2 - (R_robot + R_i + buffer)^2
@@ -45,7 +45,8 @@ Two formulations share the layout, bounds, costs and the arch rows:
 Arch rows (both): for each step whose reference position is within
 ``robot_radius + arch_approach_distance`` of a footprint the height is
 limited -- the height the walker settles at under the filtered command,
-``G_z(0) u_filtered_z + c_z`` (``PredictionModel.settled_height_row``), not the
+``G_z(0) u_filtered_z + c_z`` (``PredictionModel.settled_height_row`` and
+``settled_height_offset``), not the
 predicted instantaneous height: that one carries the stride's sway through
 the Kalman estimate, and a plan bound to it chases the sway at the step
 frequency (measured on Cassie + ``mlp_walking``: the pelvis rose to 0.87 m
@@ -192,17 +193,18 @@ class MpcDcbfConfig:
 class PredictionModel:
     """The planner's linear model: surrogate + command filter + yaw integrator, ZOH.
 
-    Continuous-time state s = [x_model (n), u_filtered (4, if filtered), one, yaw]:
+    Continuous-time state s = [x_model (n), u_filtered (4, if filtered), yaw]:
 
         d/dt x_model    = A x_model + B u_filtered
         d/dt u_filtered = (u - u_filtered) / tau        (tau from the cutoff)
-        d/dt one        = 0                             (held at 1)
-        d/dt yaw        = C_yaw_rate x_model + c_yaw_rate one
+        d/dt yaw        = C_yaw_rate x_model + c_yaw_rate
 
-    discretised with a zero-order hold on u at ``time_step``. Outputs
-    y = [vx, vy, z, yaw_rate] = C x_model + c one = C_y s, with c the model's
-    output offsets (``IdentifiedMimoModel.output_offsets``): the constant
-    state keeps every output constraint and the kinematics linear in s.
+    discretised with a zero-order hold on u at ``time_step``:
+    s_{k+1} = Ad s_k + Bd u_k + ed, where ed is the yaw the constant yaw-rate
+    offset adds in one step. Outputs y = [vx, vy, z, yaw_rate] = C s + c,
+    with c the model's output offsets (``IdentifiedMimoModel.output_offsets``),
+    kept as constants of the program (bounds, right-hand sides) rather than
+    as a state, so the QP's rows stay as sparse as the model.
 
     Args:
         model: identified 4-channel model [vx, vy, z, yaw_rate], D = 0.
@@ -221,46 +223,51 @@ class PredictionModel:
             raise ValueError(f"expected a 4-input model; received {m} inputs")
         self.num_model_states = n
         self.num_filter_states = 4 if filter_cutoff_hz is not None else 0
-        self.num_states = n + self.num_filter_states + 2
+        self.num_states = n + self.num_filter_states + 1
         self.yaw_index = self.num_states - 1
-        self.one_index = self.num_states - 2
         self.model_slice = slice(0, n)
         self.filter_slice = slice(n, n + self.num_filter_states)
-        offsets = model.output_offsets
+        self.output_offsets = np.asarray(model.output_offsets, dtype=float)
         ns = self.num_states
+        # Discretised with the constant as a fifth input held at 1 (exact ZOH).
         Ac = np.zeros((ns, ns))
-        Bc = np.zeros((ns, 4))
+        Bc = np.zeros((ns, 5))
         Ac[:n, :n] = A
         if self.num_filter_states:
             tau = low_pass_time_constant(filter_cutoff_hz)
             Ac[:n, self.filter_slice] = B
             Ac[self.filter_slice, self.filter_slice] = -np.eye(4) / tau
-            Bc[self.filter_slice, :] = np.eye(4) / tau
+            Bc[self.filter_slice, :4] = np.eye(4) / tau
         else:
-            Bc[:n, :] = B
+            Bc[:n, :4] = B
         Ac[self.yaw_index, :n] = C[3]
-        Ac[self.yaw_index, self.one_index] = offsets[3]
+        Bc[self.yaw_index, 4] = self.output_offsets[3]
         self.C = np.zeros((4, ns))
         self.C[:, :n] = C
-        self.C[:, self.one_index] = offsets
-        self.Ad, self.Bd, _, _, _ = scipy.signal.cont2discrete(
-            (Ac, Bc, self.C, np.zeros((4, 4))), time_step, method="zoh")
+        self.Ad, Bd, _, _, _ = scipy.signal.cont2discrete(
+            (Ac, Bc, self.C, np.zeros((4, 5))), time_step, method="zoh")
+        self.Bd, self.ed = Bd[:, :4], Bd[:, 4]
         self.time_step = time_step
         self._A, self._B = A, B
-        # settled_height_row @ s: the height (m) the walker settles at under the filtered
-        # command, G_z(0) u_filtered_z + c_z (the predicted height without a filter).
+        # settled_height_row @ s + settled_height_offset: the height (m) the walker
+        # settles at under the filtered command, G_z(0) u_filtered_z + c_z (the
+        # predicted height without a filter).
         self.settled_height_row = self.C[2].copy()
+        self.settled_height_offset = float(self.output_offsets[2])
         if self.num_filter_states:
             self.settled_height_row[:] = 0.0
             self.settled_height_row[self.filter_slice.start + 2] = float(model.dc_gain[2, 2])
-            self.settled_height_row[self.one_index] = offsets[2]
+
+    def outputs(self, states) -> np.ndarray:
+        """Predicted outputs [vx, vy, z, yaw_rate] of states (..., ns): C s + c."""
+        return np.asarray(states, dtype=float) @ self.C.T + self.output_offsets
 
     def initial_state(self, model_state, filtered_command, yaw) -> np.ndarray:
-        """Stack [model state, filter state (if any), 1, yaw] into s."""
+        """Stack [model state, filter state (if any), yaw] into s."""
         parts = [np.asarray(model_state, dtype=float).ravel()]
         if self.num_filter_states:
             parts.append(np.asarray(filtered_command, dtype=float).ravel())
-        parts.append([1.0, float(yaw)])
+        parts.append([float(yaw)])
         s = np.concatenate(parts)
         if s.size != self.num_states:
             raise ValueError(f"expected a state of size {self.num_states}; received {s.size}")
@@ -279,8 +286,8 @@ class PredictionModel:
         positions = np.empty((N + 1, 2))
         states[0], positions[0] = s0, p0
         for k in range(N):
-            states[k + 1] = self.Ad @ states[k] + self.Bd @ inputs[k]
-        velocities = states @ self.C[:2].T
+            states[k + 1] = self.Ad @ states[k] + self.Bd @ inputs[k] + self.ed
+        velocities = self.outputs(states)[:, :2]
         yaw = states[:, self.yaw_index]
         v_mid = 0.5 * (velocities[:-1] + velocities[1:])
         yaw_mid = 0.5 * (yaw[:-1] + yaw[1:])
@@ -353,11 +360,11 @@ def barrier_values(positions, centers, inflated_radii) -> np.ndarray:
 
 
 def _arch_footprint_projection(arch, p_W):
-    """Closest footprint point (W) and distance for a single point p_W."""
+    """Closest footprint points (W) and distances for points p_W (..., 2)."""
     p_A = arch.to_arch_frame(p_W)
     clamped = np.clip(p_A, -arch.half_extents, arch.half_extents)
     q_W = clamped @ arch.rotation_WA.T + np.asarray(arch.center)
-    return q_W, float(np.linalg.norm(p_A - clamped))
+    return q_W, np.linalg.norm(p_A - clamped, axis=-1)
 
 
 class MpcDcbfPlanner:
@@ -402,7 +409,7 @@ class MpcDcbfPlanner:
         cfg = self.config
         lowest = self.nominal_command.copy()
         lowest[2] = cfg.input_lower[2]
-        lowest_height = float(self.prediction.C[2] @ self.prediction.steady_state(lowest))
+        lowest_height = float(self.prediction.outputs(self.prediction.steady_state(lowest))[2])
         for arch in self.scenario.arches:
             limit = arch.max_walking_height - cfg.arch_height_margin
             if limit <= lowest_height:
@@ -449,7 +456,7 @@ class MpcDcbfPlanner:
         prog = self.prog = MathematicalProgram()
         z = self._z = prog.NewContinuousVariables(nv, "z")
 
-        # Dynamics s_{k+1} = Ad s_k + Bd u_k.
+        # Dynamics s_{k+1} = Ad s_k + Bd u_k + ed.
         rows, cols, vals = [], [], []
         for k in range(N):
             r = k * ns + np.arange(ns)
@@ -464,7 +471,7 @@ class MpcDcbfPlanner:
         A_dyn = scipy.sparse.csc_matrix(
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
             shape=(N * ns, nv))
-        prog.AddLinearEqualityConstraint(A_dyn, np.zeros(N * ns), z)
+        prog.AddLinearEqualityConstraint(A_dyn, np.tile(pred.ed, N), z)
 
         # Terminal slack: delta - [x_N, y_N, yaw_N] = -target.
         A_term = np.zeros((3, nv))
@@ -475,7 +482,7 @@ class MpcDcbfPlanner:
         self._terminal_constraint = prog.AddLinearEqualityConstraint(
             A_term[:, self._terminal_indices], np.zeros(3), z[self._terminal_indices])
 
-        # Output bounds on k = 1..N.
+        # Output bounds on k = 1..N: y_min - c <= C s_k <= y_max - c.
         out_rows, out_cols, out_vals = [], [], []
         nz = np.nonzero(pred.C)
         for k in range(1, N + 1):
@@ -486,7 +493,8 @@ class MpcDcbfPlanner:
             (np.concatenate(out_vals), (np.concatenate(out_rows), np.concatenate(out_cols))),
             shape=(N * 4, nv))
         self._output_bounds = prog.AddLinearConstraint(
-            A_out, np.tile(cfg.output_lower, N), np.tile(cfg.output_upper, N), z)
+            A_out, np.tile(np.asarray(cfg.output_lower) - pred.output_offsets, N),
+            np.tile(np.asarray(cfg.output_upper) - pred.output_offsets, N), z)
 
         # Bounds: inputs, omega >= 0, initial condition and trust region (updated per solve).
         self._input_bounds = prog.AddBoundingBoxConstraint(
@@ -535,10 +543,12 @@ class MpcDcbfPlanner:
             constant += rho
         K = np.asarray(cfg.terminal_weights)
         H[self._iD, self._iD] += 2.0 * K
-        self._H = H
+
         self._cost_constant = constant
-        self._cost = prog.AddQuadraticCost(H, self._cost_linear_constant.copy(), constant, z,
-                                           is_convex=True)
+        # The Hessian is constant; only the linear part changes per solve, so
+        # it is a separate cost (updating a dense nv x nv Hessian cost ~1 ms).
+        prog.AddQuadraticCost(H, np.zeros(nv), 0.0, z, is_convex=True)
+        self._cost = prog.AddLinearCost(self._cost_linear_constant.copy(), constant, z)
 
         self._convex = cfg.solver in CONVEX_SOLVERS
         num_arch_rows = N * len(self.scenario.arches)
@@ -591,7 +601,7 @@ class MpcDcbfPlanner:
         cv_nz = [np.nonzero(pred.C[j])[0] for j in range(2)]
 
         def velocity(k, j):
-            return sum(pred.C[j, i] * S[k, i] for i in cv_nz[j])
+            return pred.output_offsets[j] + sum(pred.C[j, i] * S[k, i] for i in cv_nz[j])
 
         for k in range(N):
             v_mid = [0.5 * (velocity(k, j) + velocity(k + 1, j)) for j in range(2)]
@@ -667,7 +677,7 @@ class MpcDcbfPlanner:
         dR = np.asarray(cfg.input_rate_weights)
         b[self._iU[0]] += -2.0 * dR * previous_command
         c += float(np.sum(dR * previous_command**2))
-        self._cost.evaluator().UpdateCoefficients(self._H, b, c, is_convex=True)
+        self._cost.evaluator().UpdateCoefficients(b, c)
         self._terminal_constraint.evaluator().UpdateCoefficients(
             self._terminal_constraint.evaluator().GetDenseA(), -reference[N])
 
@@ -696,10 +706,10 @@ class MpcDcbfPlanner:
         # plan from the current estimate) already lies outside them: a
         # walker whose measured state is out of bounds (a stepping sway, a
         # push) leaves the program feasible and is brought back, not dropped.
-        ref_outputs = ref_states[1:] @ pred.C.T
+        ref_outputs = pred.outputs(ref_states[1:])
         self._output_bounds.evaluator().set_bounds(
-            np.minimum(np.asarray(cfg.output_lower), ref_outputs).ravel(),
-            np.maximum(np.asarray(cfg.output_upper), ref_outputs).ravel())
+            (np.minimum(np.asarray(cfg.output_lower), ref_outputs) - pred.output_offsets).ravel(),
+            (np.maximum(np.asarray(cfg.output_upper), ref_outputs) - pred.output_offsets).ravel())
 
         rows, cols, vals, row_lower, row_upper = [], [], [], [], []
         row_count = 0
@@ -744,23 +754,23 @@ class MpcDcbfPlanner:
         states = solution[self._iS]
         plan = MpcPlan(states=states, positions=solution[self._iP], inputs=solution[self._iU],
                        omega=solution[self._iW], delta=solution[self._iD],
-                       outputs=states @ pred.C.T)
+                       outputs=pred.outputs(states))
         return MpcSolution(True, plan, status, cfg.solver, time.perf_counter() - start,
                            solver_time, ref_positions)
 
     def _kinematics_rows(self, ref_states, ref_positions, rows, cols, vals, lo, hi, row):
         """Midpoint kinematics linearised about the reference (2 N equality rows)."""
         pred, N, dt = self.prediction, self.config.horizon_steps, self.config.time_step
-        Cv = pred.C[:2]
-        v = ref_states @ Cv.T
+        Cv, cv = pred.C[:2], pred.output_offsets[:2]
+        v = pred.outputs(ref_states)[:, :2]
         yaw = ref_states[:, pred.yaw_index]
         v_mid = 0.5 * (v[:-1] + v[1:])
         yaw_mid = 0.5 * (yaw[:-1] + yaw[1:])
         c, s = np.cos(yaw_mid), np.sin(yaw_mid)
-        # f = R(yaw) v; df/dv = R, df/dyaw = [-vx s - vy c, vx c - vy s].
+        # f = R(yaw) v with v = Cv S + cv; df/dv = R, df/dyaw = [-vx s - vy c, vx c - vy s].
         g = np.stack([-v_mid[:, 0] * s - v_mid[:, 1] * c, v_mid[:, 0] * c - v_mid[:, 1] * s], 1)
         # Row (k, axis): P_{k+1} - P_k - 0.5 dt [R_k Cv (S_k + S_{k+1}) + g_k (yaw_k + yaw_{k+1})]
-        #              = -dt g_k yaw_mid_k, vectorised over k.
+        #              = dt (R_k cv - g_k yaw_mid_k), vectorised over k.
         R = np.stack([np.stack([c, -s], 1), np.stack([s, c], 1)], 1)            # (N, 2, 2)
         cv_nz = [np.nonzero(Cv[j])[0] for j in range(2)]
         k = np.arange(N)
@@ -780,7 +790,7 @@ class MpcDcbfPlanner:
             rows.append(np.repeat(row_index, block_cols.shape[1]))
             cols.append(block_cols.ravel())
             vals.append(np.concatenate(val_blocks, axis=1).ravel())
-            rhs = -dt * g[:, axis] * yaw_mid
+            rhs = dt * (R[:, axis] @ cv - g[:, axis] * yaw_mid)
             lo.append(rhs)
             hi.append(rhs)
         return row + 2 * N
@@ -799,36 +809,39 @@ class MpcDcbfPlanner:
         is linear and implies the DCBF, because L(p_{k+1}) <= d(p_{k+1}).
         At k = 0, p_0 is fixed and the row is L(p_1) >= alpha omega d(p_0).
         """
-        cfg, N = self.config, self.config.horizon_steps
-        if self.num_obstacles == 0:
+        cfg, N, no = self.config, self.config.horizon_steps, self.num_obstacles
+        if no == 0:
             return row
         alpha, r, r_omega = cfg.dcbf_alpha, cfg.trust_region, cfg.omega_trust_region
         d_ref = barrier_values(ref_positions, self._centers, self._step_radii)  # (N+1, no)
         d_ref[0] = barrier_values(p0, self._centers, self._step_radii[0])
         gradient = 2.0 * (ref_positions[:, None, :] - self._centers)              # (N+1, no, 2)
-        for k in range(N):
-            for i in range(self.num_obstacles):
-                g_next = gradient[k + 1, i]
-                lower = -d_ref[k + 1, i] + g_next @ ref_positions[k + 1]
-                if k == 0:
-                    rows.append(np.full(3, row))
-                    cols.append(np.array([self._iP[1, 0], self._iP[1, 1], self._iW[0, i]]))
-                    vals.append(np.array([g_next[0], g_next[1], -alpha * d_ref[0, i]]))
-                else:
-                    g_now = gradient[k, i]
-                    w_ref = ref_omega[k, i]
-                    rows.append(np.full(5, row))
-                    cols.append(np.array([self._iP[k + 1, 0], self._iP[k + 1, 1], self._iW[k, i],
-                                          self._iP[k, 0], self._iP[k, 1]]))
-                    vals.append(np.array([g_next[0], g_next[1],
-                                          -alpha * (d_ref[k, i] + 2.0 * r**2),
-                                          -alpha * w_ref * g_now[0], -alpha * w_ref * g_now[1]]))
-                    lower += (-alpha * w_ref * (g_now @ ref_positions[k])
-                              + alpha * r_omega * np.abs(g_now).sum() * r)
-                lo.append(np.array([lower]))
-                hi.append(np.array([np.inf]))
-                row += 1
-        return row
+        g_next = gradient[1:]                                                     # (N, no, 2)
+        # Lower bound per (k, i), rows ordered k-major.
+        lower = -d_ref[1:] + np.einsum("kij,kj->ki", g_next, ref_positions[1:])
+        row_index = row + np.arange(N * no).reshape(N, no)
+        p_next_x = np.broadcast_to(self._iP[1:, 0][:, None], (N, no))
+        p_next_y = np.broadcast_to(self._iP[1:, 1][:, None], (N, no))
+        # k = 0: p_0 is fixed, L(p_1) >= alpha omega_0 d(p_0).
+        rows.append(np.repeat(row_index[0], 3))
+        cols.append(np.stack([p_next_x[0], p_next_y[0], self._iW[0]], 1).ravel())
+        vals.append(np.stack([g_next[0, :, 0], g_next[0, :, 1], -alpha * d_ref[0]], 1).ravel())
+        if N > 1:
+            g_now, w_ref = gradient[1:N], ref_omega[1:]                           # (N-1, no, .)
+            rows.append(np.repeat(row_index[1:].ravel(), 5))
+            cols.append(np.stack([p_next_x[1:], p_next_y[1:], self._iW[1:],
+                                  np.broadcast_to(self._iP[1:N, 0][:, None], (N - 1, no)),
+                                  np.broadcast_to(self._iP[1:N, 1][:, None], (N - 1, no))],
+                                 2).ravel())
+            vals.append(np.stack([g_next[1:, :, 0], g_next[1:, :, 1],
+                                  -alpha * (d_ref[1:N] + 2.0 * r**2),
+                                  -alpha * w_ref * g_now[..., 0], -alpha * w_ref * g_now[..., 1]],
+                                 2).ravel())
+            lower[1:] += (-alpha * w_ref * np.einsum("kij,kj->ki", g_now, ref_positions[1:N])
+                          + alpha * r_omega * np.abs(g_now).sum(axis=2) * r)
+        lo.append(lower.ravel())
+        hi.append(np.full(N * no, np.inf))
+        return row + N * no
 
     def _arch_rows(self, s0, ref_inputs, ref_positions, rows, cols, vals, lo, hi, row):
         """Per step and arch: a height limit near the footprint, else a separating line.
@@ -843,45 +856,41 @@ class MpcDcbfPlanner:
             lowest_inputs = ref_inputs.copy()
             lowest_inputs[:, 2] = cfg.input_lower[2]
             lowest_states, _ = pred.rollout(s0, ref_positions[0], lowest_inputs)
-            lowest_heights = lowest_states @ pred.settled_height_row
+            lowest_heights = lowest_states @ pred.settled_height_row + pred.settled_height_offset
         radius = self.scenario.robot_radius
         cz = pred.settled_height_row
         cz_nz = np.nonzero(cz)[0]
+        steps = np.arange(1, N + 1)
         for arch in self.scenario.arches:
             height_limit = arch.max_walking_height - cfg.arch_height_margin
-            for k in range(1, N + 1):
-                q, distance = _arch_footprint_projection(arch, ref_positions[k])
-                near = distance < radius + cfg.arch_approach_distance
-                if near and lowest_heights[k] > height_limit:
-                    # Cannot be low enough by step k: keep out of the footprint
-                    # if the reference is outside it, else nothing can be done.
-                    if distance > radius:
-                        normal = (ref_positions[k] - q) / distance
-                        rows.append(np.full(2, row))
-                        cols.append(self._iP[k])
-                        vals.append(normal)
-                        lo.append(np.array([normal @ q + radius]))
-                        hi.append(np.array([np.inf]))
-                    else:
-                        rows.append(np.array([row]))
-                        cols.append(self._iP[k, :1])
-                        vals.append(np.array([0.0]))
-                        lo.append(np.array([-np.inf]))
-                        hi.append(np.array([np.inf]))
-                elif near:
-                    rows.append(np.full(cz_nz.size, row))
-                    cols.append(self._iS[k][cz_nz])
-                    vals.append(cz[cz_nz])
-                    lo.append(np.array([-np.inf]))
-                    hi.append(np.array([height_limit]))
-                else:
-                    normal = (ref_positions[k] - q) / distance
-                    rows.append(np.full(2, row))
-                    cols.append(self._iP[k])
-                    vals.append(normal)
-                    lo.append(np.array([normal @ q + radius]))
-                    hi.append(np.array([np.inf]))
-                row += 1
+            q, distance = _arch_footprint_projection(arch, ref_positions[1:])
+            near = distance < radius + cfg.arch_approach_distance
+            limited = near & (lowest_heights[1:] <= height_limit)
+            # Steps too early to be low enough, with the reference inside the
+            # footprint: nothing can be done (an empty row keeps the layout).
+            empty = near & ~limited & (distance <= radius)
+            # Everywhere else: stay on the far side of the footprint's line.
+            separated = ~limited & ~empty
+            row_index = row + np.arange(N)
+            k = steps[limited]
+            rows.append(np.repeat(row_index[limited], cz_nz.size))
+            cols.append(self._iS[k][:, cz_nz].ravel())
+            vals.append(np.tile(cz[cz_nz], k.size))
+            k = steps[separated]
+            normal = (ref_positions[k] - q[separated]) / distance[separated, None]
+            rows.append(np.repeat(row_index[separated], 2))
+            cols.append(self._iP[k].ravel())
+            vals.append(normal.ravel())
+            rows.append(row_index[empty])
+            cols.append(self._iP[steps[empty], 0])
+            vals.append(np.zeros(int(empty.sum())))
+            row_lower = np.full(N, -np.inf)
+            row_upper = np.full(N, np.inf)
+            row_upper[limited] = height_limit - pred.settled_height_offset
+            row_lower[separated] = np.einsum("kj,kj->k", normal, q[separated]) + radius
+            lo.append(row_lower)
+            hi.append(row_upper)
+            row += N
         return row
 
     # ----- diagnostics -----------------------------------------------------

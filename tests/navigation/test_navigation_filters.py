@@ -159,9 +159,9 @@ def test_output_offsets_reach_the_walker_the_filter_and_the_planner():
 
     prediction = PredictionModel(model, 0.1, PAPER_COMMAND_CUTOFF_FREQUENCY_HZ)
     s0 = prediction.steady_state(command)
-    np.testing.assert_allclose(prediction.C @ s0, expected_outputs, atol=1e-9)
+    np.testing.assert_allclose(prediction.outputs(s0), expected_outputs, atol=1e-9)
     states, positions = prediction.rollout(s0, [0.0, 0.0], np.tile(command, (20, 1)))
-    np.testing.assert_allclose(states @ prediction.C.T, np.tile(expected_outputs, (21, 1)),
+    np.testing.assert_allclose(prediction.outputs(states), np.tile(expected_outputs, (21, 1)),
                                atol=1e-9)
     # The yaw integrates the offset yaw rate too: 2 s at expected_outputs[3] rad/s.
     assert states[-1, prediction.yaw_index] == pytest.approx(2.0 * expected_outputs[3], abs=1e-9)

@@ -53,7 +53,7 @@ def test_a_walker_that_is_its_own_model_does_not_drift():
     np.testing.assert_allclose(drifts, 0.0, atol=1e-9)
     # Its heights are the predicted ones; a walker 0.02 m higher at every other sample
     # (a sway) has that excess at its worst percentile.
-    heights = np.repeat(states @ prediction.C.T, repeat, 0)[:601]
+    heights = np.repeat(prediction.outputs(states), repeat, 0)[:601]
     logs["measured_outputs"] = heights
     excess = window_height_excess(prediction, logs, horizon_steps=N)
     assert excess.shape == (41, N)

@@ -101,7 +101,8 @@ def test_arch_height_limit_holds_in_plans_under_the_arch():
         plan = solution.plan
         under = arch.overlaps(plan.positions[1:], scenario.robot_radius)
         under_steps += under.sum()
-        settled = (plan.states[1:] @ planner.prediction.settled_height_row)[under]
+        settled = (plan.states[1:] @ planner.prediction.settled_height_row
+                   + planner.prediction.settled_height_offset)[under]
         assert np.all(settled <= arch.max_walking_height - config.arch_height_margin + 1e-6)
         assert np.all(plan.outputs[1:, 2][under] <= arch.max_walking_height)
     assert under_steps > 20
