@@ -18,6 +18,7 @@ walker specs of :mod:`drake_cassie.walkers` (the one parser):
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Callable
 
@@ -121,11 +122,13 @@ class WalkingSimulation:
 
 def build_walking_simulation(actor_spec: str, times, commands, *, push=None, meshcat=None,
                              start: str | None = None,
-                             leg_contact: bool | None = None) -> WalkingSimulation:
+                             leg_contact: bool | None = None,
+                             time_step: float | None = None) -> WalkingSimulation:
     """The closed loop of :func:`run_walking`, initialised at its start and not yet advanced.
 
-    ``leg_contact`` overrides the actor's plant config
-    (``CassieConfig.leg_contact``: the legs collide with each other).
+    ``leg_contact`` and ``time_step`` (s) override the actor's plant config
+    (``CassieConfig.leg_contact``: the legs collide with each other;
+    ``CassieConfig.time_step``: the plant's discrete step).
     """
     times = np.asarray(times, dtype=float)
     commands = np.asarray(commands, dtype=float)
@@ -137,6 +140,11 @@ def build_walking_simulation(actor_spec: str, times, commands, *, push=None, mes
     make_actor, cassie_config = make_actor_factory(actor_spec)
     if leg_contact is not None:
         cassie_config.leg_contact = leg_contact
+    if time_step is not None:
+        if not (math.isfinite(time_step) and time_step > 0.0):
+            raise ValueError(f"time_step must be a finite number of seconds > 0; "
+                             f"received {time_step}")
+        cassie_config.time_step = time_step
     builder = DiagramBuilder()
     actuated = AddActuatedCassie(builder, cassie_config, make_actor)
     schedule = PiecewisePolynomial.ZeroOrderHold(times, commands.T)
@@ -170,7 +178,7 @@ def build_walking_simulation(actor_spec: str, times, commands, *, push=None, mes
 
 def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
                 push=None, meshcat=None, start: str | None = None,
-                leg_contact: bool | None = None) -> WalkingRun:
+                leg_contact: bool | None = None, time_step: float | None = None) -> WalkingRun:
     """Simulate Cassie under ``actor_spec`` following a zero-order-hold command schedule.
 
     ``times`` (K,) are the instants (s) at which ``commands`` (K x 4) take
@@ -181,7 +189,7 @@ def run_walking(actor_spec: str, times, commands, *, log_period: float = 0.01,
     start their training rollouts; their default).
     """
     loop = build_walking_simulation(actor_spec, times, commands, push=push, meshcat=meshcat,
-                                    start=start, leg_contact=leg_contact)
+                                    start=start, leg_contact=leg_contact, time_step=time_step)
     if loop.visualizer is not None:
         loop.visualizer.StartRecording()
     run = log_walking(loop, actor_spec, float(np.asarray(times, dtype=float)[-1]), log_period)

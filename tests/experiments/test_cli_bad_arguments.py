@@ -28,6 +28,8 @@ from drake_cassie import cli
     (["refit", "--run-dir", "no/such/run"], "no/such/run"),
     (["ship", "--run-dir", "no/such/run", "--name", "x"], "--run-dir no/such/run is not"),
     (["benchmark", "no_such_benchmark"], "unknown benchmark 'no_such_benchmark'"),
+    (["benchmark", "plant_step", "--time-steps", "0.001"], "--time-steps: give at least two"),
+    (["benchmark", "plant_step", "--time-steps", "0.0005", "-1"], "received [0.0005, -1.0]"),
     (["collect", "--run-dir", "no/such/run", "--drivers", "no/such/ckpt", "--chunks", "1",
       "--expert", "walking"], "collect needs 'expert' among the drivers"),
     (["pool", "--run-dir", "no/such/pool", "--sources", "no/such/run"],
