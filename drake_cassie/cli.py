@@ -34,7 +34,7 @@ import argparse
 import importlib
 import sys
 
-from drake_cassie.paths import POLICIES_DIR
+from drake_cassie.paths import DEFAULT_POLICY_SPEC
 
 VERBS = {
     "stand": "drake_cassie.experiments.stand",
@@ -69,7 +69,7 @@ VERBS = {
 # excitation as far as the expert does (both fall only in the z channel's
 # last seconds, at the ~1 Hz end of the chirp); "--actor expert" with
 # ``drake-cassie identify`` identifies the expert instead.
-DEFAULT_ACTOR = f"policy:{POLICIES_DIR / 'mlp_walking'}"
+DEFAULT_ACTOR = DEFAULT_POLICY_SPEC
 
 
 def run_main_job() -> int:

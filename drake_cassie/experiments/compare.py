@@ -76,7 +76,7 @@ from drake_cassie.sysid.excitation import (ChannelExcitation, ChirpSpec, Composi
                                            multichannel_composite_excitation)
 from drake_cassie.sysid.model import IdentifiedMimoModel
 
-DEFAULT_ACTOR = f"policy:{paths.POLICIES_DIR / 'mlp_walking'}"
+DEFAULT_ACTOR = paths.DEFAULT_POLICY_SPEC
 DEFAULT_SEED = 100
 DEFAULT_DURATION = 60.0  # s per channel run, lead-in included
 VALIDATION_SEED_STREAM = 2802  # third entry of the validation seed sequence (issue 28, sec. 2)

@@ -49,7 +49,7 @@ import numpy as np
 
 from drake_cassie.records import write_json_atomic
 
-from drake_cassie import names
+from drake_cassie import names, paths
 
 SIMULATORS = ("mujoco", "drake")
 SIMULATOR_TITLES = {"mujoco": "MuJoCo (Agility MJCF)", "drake": "Drake (project model)"}
@@ -251,7 +251,7 @@ def main(argv=None) -> int:
     parser.add_argument("--mjcf", required=True,
                         help="Agility's Cassie MJCF (menagerie agility_cassie/cassie.xml), read "
                              "in place")
-    parser.add_argument("--actor", default="policy:models/policies/mlp_walking",
+    parser.add_argument("--actor", default=paths.DEFAULT_POLICY_SPEC,
                         help="'policy:<checkpoint>' or 'expert[:{json}]'")
     parser.add_argument("--sequences", type=int, default=20)
     parser.add_argument("--duration", type=float, default=20.0, help="s per sequence")

@@ -76,14 +76,14 @@ def diagram_builders():
                                      generator=np.random.default_rng(0))
 
     from drake_cassie import walkers
-    from drake_cassie.paths import IDENTIFIED_MODELS_DIR, POLICIES_DIR
-    policy = walkers.parse_walker_spec(f"policy:{POLICIES_DIR / 'mlp_walking'}")
+    from drake_cassie.paths import DEFAULT_POLICY_MODEL_FILE, DEFAULT_POLICY_SPEC
+    policy = walkers.parse_walker_spec(DEFAULT_POLICY_SPEC)
 
     def navigation_cassie():
         config = NavigationConfig(log_signals=False, measurement_noise_std=None)
         return MakeNavigationDiagram(
             load_scenario(PAPER_ARCH_SCENARIO_FILE),
-            walkers.load_walker_model(IDENTIFIED_MODELS_DIR / "mlp_walking.json"), config,
+            walkers.load_walker_model(DEFAULT_POLICY_MODEL_FILE), config,
             walker_factory=walkers.MakeWalkerFactory(policy))
 
     return {

@@ -34,7 +34,7 @@ from drake_cassie.navigation.margin import (MARGIN_SHAPES, drift_statistics,
                                            measured_height_margin, save_margin)
 from drake_cassie.navigation.mpc_dcbf import MpcDcbfConfig, PredictionModel
 
-DEFAULT_WALKER = f"policy:{paths.POLICIES_DIR / 'mlp_walking'}"
+DEFAULT_WALKER = paths.DEFAULT_POLICY_SPEC
 
 
 def plot_drift(statistics, margin, filename: Path) -> None:
