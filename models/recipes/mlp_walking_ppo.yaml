@@ -9,8 +9,9 @@
 run_dir: runs/mlp_walking_ppo
 seed: 31
 total_samples: 10000000
-num_envs: 2
-rollout_steps: 1024          # per environment and update (2048 samples per update)
+num_envs: 4                  # two per core: 195 against 165 samples/s with two (same
+                             # run, same state, back to back; changed at 3.52 M samples)
+rollout_steps: 512           # per environment and update (2048 samples per update)
 batch_size: 512
 epochs: 5
 learning_rate: 3.0e-5
