@@ -8,7 +8,7 @@
 # actor of each call ships, float16, as models/policies/mlp_walking_ppo.
 run_dir: runs/mlp_walking_ppo
 seed: 31
-total_samples: 10000000
+total_samples: 5000000       # the shipped run: at least 5 M samples (the paper: about 400 M)
 num_envs: 4                  # two per core: 195 against 165 samples/s with two (same
                              # run, same state, back to back; changed at 3.52 M samples)
 rollout_steps: 512           # per environment and update (2048 samples per update)
