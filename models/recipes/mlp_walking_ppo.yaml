@@ -22,7 +22,7 @@ target_kl: 0.02
 action_std: 0.1              # fixed, in the network's normalised action units
 critic_warmup_samples: 100000
 checkpoint_samples: 20000
-stage_samples: [300000, 1000000, 3000000, 10000000]
+stage_samples: [300000, 1000000, 3000000]
 stage_destination: models/policies/stages
 stage_name: mlp_walking_ppo
 ship_destination: models/policies/mlp_walking_ppo
