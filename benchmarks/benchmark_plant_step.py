@@ -40,6 +40,22 @@ def step_directory(results: Path, actor: str, time_step: float, duration: float,
     return Path(results) / tag / f"dt{round(time_step * 1e6)}us_{int(duration)}s_seed{seed}"
 
 
+def compare_to_reference(rows: list[dict]) -> None:
+    """Add to each row (``fit_percent`` and ``fell_at_s`` per channel, ``wall_s``) its
+    ``max_fit_change`` (points) and ``falls_not_at_reference`` against the first row, its
+    ``speed_up`` and whether it is ``fit_for_campaign``."""
+    reference = rows[0]
+    for row in rows:
+        change = max(abs(row["fit_percent"][c] - reference["fit_percent"][c])
+                     for c in names.OUTPUT_CHANNELS)
+        row["max_fit_change"] = round(change, 2)
+        row["falls_not_at_reference"] = [
+            c for c in names.OUTPUT_CHANNELS
+            if row["fell_at_s"][c] is not None and reference["fell_at_s"][c] is None]
+        row["speed_up"] = round(reference["wall_s"] / row["wall_s"], 2)
+        row["fit_for_campaign"] = change <= MAX_FIT_CHANGE and not row["falls_not_at_reference"]
+
+
 def _run_channel(job) -> str:
     actor, channel, duration, seed, time_step, directory = job
     stem = Path(directory) / names.OUTPUT_CHANNELS[channel]
@@ -95,20 +111,14 @@ def main(argv=None) -> int:
                      "fell_at_s": {f.channel: f.fell_at for f in fits},
                      "wall_s": round(sum(r.wall_time for r in runs), 1),
                      "simulated_s": round(sum(float(r.time[-1]) for r in runs), 1)})
+    compare_to_reference(rows)
     reference = rows[0]
     print(f"{args.actor}: identification composite, {args.duration:g} s per channel, seed "
           f"{args.seed}")
     header = " ".join(f"{c:>9}" for c in names.OUTPUT_CHANNELS)
     print(f"{'step (s)':>9} {header} {'falls':>6} {'wall s':>8} {'speed-up':>8}  max |change|")
     for row in rows:
-        change = max(abs(row["fit_percent"][c] - reference["fit_percent"][c])
-                     for c in names.OUTPUT_CHANNELS)
-        new_falls = [c for c in names.OUTPUT_CHANNELS
-                     if row["fell_at_s"][c] is not None and reference["fell_at_s"][c] is None]
-        row["max_fit_change"] = round(change, 2)
-        row["falls_not_at_reference"] = new_falls
-        row["speed_up"] = round(reference["wall_s"] / row["wall_s"], 2)
-        row["fit_for_campaign"] = change <= MAX_FIT_CHANGE and not new_falls
+        new_falls = row["falls_not_at_reference"]
         fits = " ".join(f"{row['fit_percent'][c]:9.2f}" for c in names.OUTPUT_CHANNELS)
         falls = sum(v is not None for v in row["fell_at_s"].values())
         print(f"{row['time_step_s']:9.4f} {fits} {falls:6d} {row['wall_s']:8.0f} "
