@@ -23,11 +23,9 @@ import json
 import math
 from pathlib import Path
 
-from drake_cassie import names, records, walkers
-from drake_cassie.experiments.identify import LOG_PERIOD, identify_channel
-from drake_cassie.experiments.walking_runs import WalkingRun, run_walking
-from drake_cassie.excitation_protocol import excitation_commands
-from drake_cassie.parallel import parallel_map
+from drake_cassie import names, walkers
+from drake_cassie.experiments.campaign import actor_name
+from drake_cassie.experiments.identify import identify_channel, run_identification
 from drake_cassie.paths import DIAGRAMS_DIR
 
 MAX_FIT_CHANGE = 1.0  # fit-% points, the issue's tolerance
@@ -35,9 +33,9 @@ MAX_FIT_CHANGE = 1.0  # fit-% points, the issue's tolerance
 
 def step_directory(results: Path, actor: str, time_step: float, duration: float,
                    seed: int) -> Path:
-    """``<results>/<actor tag>/dt<microseconds>us_<duration>s_seed<seed>``."""
-    tag = actor.split(":", 1)[-1].rstrip("/").split("/")[-1] or "expert"
-    return Path(results) / tag / f"dt{round(time_step * 1e6)}us_{int(duration)}s_seed{seed}"
+    """``<results>/<actor name>/dt<microseconds>us_<duration>s_seed<seed>``."""
+    return (Path(results) / actor_name(actor)
+            / f"dt{round(time_step * 1e6)}us_{int(duration)}s_seed{seed}")
 
 
 def compare_to_reference(rows: list[dict]) -> None:
@@ -54,19 +52,6 @@ def compare_to_reference(rows: list[dict]) -> None:
             if row["fell_at_s"][c] is not None and reference["fell_at_s"][c] is None]
         row["speed_up"] = round(reference["wall_s"] / row["wall_s"], 2)
         row["fit_for_campaign"] = change <= MAX_FIT_CHANGE and not row["falls_not_at_reference"]
-
-
-def _run_channel(job) -> str:
-    actor, channel, duration, seed, time_step, directory = job
-    stem = Path(directory) / names.OUTPUT_CHANNELS[channel]
-    if not records.run_finished(stem):
-        times, commands, _ = excitation_commands(channel, duration, seed)
-        run_walking(actor, times, commands, log_period=LOG_PERIOD, time_step=time_step).save(
-            stem, seed=seed, config={"experiment": "identification composite, plant step study",
-                                     "channel": names.COMMAND_CHANNELS[channel],
-                                     "duration": duration, "log_period": LOG_PERIOD,
-                                     "plant_time_step": time_step})
-    return str(stem)
 
 
 def main(argv=None) -> int:
@@ -97,14 +82,10 @@ def main(argv=None) -> int:
 
     directories = [step_directory(args.results, args.actor, s, args.duration, args.seed)
                    for s in args.time_steps]
-    jobs = [(args.actor, c, args.duration, args.seed, s, str(d))
-            for s, d in zip(args.time_steps, directories) for c in range(4)]
-    for d in directories:
-        d.mkdir(parents=True, exist_ok=True)
-    stems = parallel_map(_run_channel, jobs, args.workers)
     rows = []
-    for k, time_step in enumerate(args.time_steps):
-        runs = [WalkingRun.load(s) for s in stems[4 * k:4 * k + 4]]
+    for time_step, directory in zip(args.time_steps, directories):
+        runs = run_identification(args.actor, args.duration, args.seed, args.workers, directory,
+                                  time_step=time_step)
         fits = [identify_channel(run, c, args.duration, args.seed) for c, run in enumerate(runs)]
         rows.append({"time_step_s": time_step,
                      "fit_percent": {f.channel: round(f.fit_percent, 2) for f in fits},

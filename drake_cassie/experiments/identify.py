@@ -53,14 +53,17 @@ def chirp_window(chirp) -> float:
 
 
 def _run_channel(args) -> str:
-    actor, channel, duration, seed, results_dir = args
+    actor, channel, duration, seed, results_dir, time_step = args
     stem = Path(results_dir) / f"{names.OUTPUT_CHANNELS[channel]}"
     if not records.run_finished(stem):
         times, commands, _ = excitation_commands(channel, duration, seed)
-        run_walking(actor, times, commands, log_period=LOG_PERIOD).save(
-            stem, seed=seed, config={"experiment": "identification composite",
-                                     "channel": names.COMMAND_CHANNELS[channel],
-                                     "duration": duration, "log_period": LOG_PERIOD})
+        config = {"experiment": "identification composite",
+                  "channel": names.COMMAND_CHANNELS[channel],
+                  "duration": duration, "log_period": LOG_PERIOD}
+        if time_step is not None:
+            config["plant_time_step"] = time_step
+        run_walking(actor, times, commands, log_period=LOG_PERIOD, time_step=time_step).save(
+            stem, seed=seed, config=config)
     return str(stem)
 
 
@@ -118,9 +121,11 @@ def identify_channel(run: WalkingRun, channel: int, duration: float, seed: int,
 
 
 def run_identification(actor: str, duration: float, seed: int, workers: int,
-                       results_dir: Path) -> list[WalkingRun]:
+                       results_dir: Path, time_step: float | None = None) -> list[WalkingRun]:
+    """The composite run of every channel (records in ``results_dir``, reused if finished);
+    ``time_step`` (s) overrides the actor's plant step."""
     results_dir.mkdir(parents=True, exist_ok=True)
-    jobs = [(actor, c, duration, seed, str(results_dir)) for c in range(4)]
+    jobs = [(actor, c, duration, seed, str(results_dir), time_step) for c in range(4)]
     stems = parallel_map(_run_channel, jobs, workers)
     return [WalkingRun.load(s) for s in stems]
 
