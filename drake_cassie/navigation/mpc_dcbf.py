@@ -53,8 +53,8 @@ frequency (measured on Cassie + ``mlp_walking``: the pelvis rose to 0.87 m
 under a 0.86 m arch, against at most 0.85 m so); the arch height margin
 covers the sway and the transient. Otherwise the plan's position must stay
 on the far side of the footprint's supporting line through the point
-nearest the reference, at a distance >= robot_radius (so the robot cannot slip under the arch at a
-height that was not constrained).
+nearest the reference, at a distance >= robot_radius (so the robot cannot
+slip under the arch at a height that was not constrained).
 """
 
 import dataclasses
@@ -867,7 +867,7 @@ class MpcDcbfPlanner:
             near = distance < radius + cfg.arch_approach_distance
             limited = near & (lowest_heights[1:] <= height_limit)
             # Steps too early to be low enough, with the reference inside the
-            # footprint: nothing can be done (an empty row keeps the layout).
+            # footprint: nothing can be done (the row stays empty and unbounded).
             empty = near & ~limited & (distance <= radius)
             # Everywhere else: stay on the far side of the footprint's line.
             separated = ~limited & ~empty
@@ -881,9 +881,6 @@ class MpcDcbfPlanner:
             rows.append(np.repeat(row_index[separated], 2))
             cols.append(self._iP[k].ravel())
             vals.append(normal.ravel())
-            rows.append(row_index[empty])
-            cols.append(self._iP[steps[empty], 0])
-            vals.append(np.zeros(int(empty.sum())))
             row_lower = np.full(N, -np.inf)
             row_upper = np.full(N, np.inf)
             row_upper[limited] = height_limit - pred.settled_height_offset
